@@ -1,0 +1,1 @@
+"""ROS-free tracking core: geometry, observation model, filter, initialisation."""

@@ -1,0 +1,1 @@
+"""mvbayes_ros.models."""
