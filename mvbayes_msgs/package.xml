@@ -1,0 +1,28 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>mvbayes_msgs</name>
+  <version>0.1.0</version>
+  <description>
+    Messages of mvbayes_ros: tracked 3D human skeletons (output of the multi-camera
+    recursive Bayesian pose tracker) and per-camera part fields (confidence maps and
+    part affinity fields, the tracker's input).
+  </description>
+  <maintainer email="maintainer@mvbayes-ros.example.org">mvbayes_ros maintainers</maintainer>
+  <license>MIT</license>
+
+  <buildtool_depend>ament_cmake</buildtool_depend>
+  <buildtool_depend>rosidl_default_generators</buildtool_depend>
+
+  <depend>builtin_interfaces</depend>
+  <depend>geometry_msgs</depend>
+  <depend>std_msgs</depend>
+
+  <exec_depend>rosidl_default_runtime</exec_depend>
+
+  <member_of_group>rosidl_interface_packages</member_of_group>
+
+  <export>
+    <build_type>ament_cmake</build_type>
+  </export>
+</package>
