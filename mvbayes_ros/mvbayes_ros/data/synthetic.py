@@ -1,0 +1,549 @@
+"""Synthetic multi-camera studio: people from motion capture, cameras, part fields, ground truth.
+
+A scene places N people (motion clips with a random start, global yaw and position in a volume,
+optionally entering and leaving at any time) in front of cameras placed around the volume. For
+every frame it projects the skeletons, decides per camera which joints a 2D detector would see
+(inside the image, not hidden behind a closer person's body, not randomly missed), adds pixel
+jitter and false peaks, and renders confidence maps and PAFs with `data.render`. Ground truth
+(3D joints per person id, per-camera visibility) comes with every frame. Everything is
+deterministic from the scene seed, and any frame can be generated on its own.
+
+The bundled motion clips (`motion_clips.npz` beside this file) are taken from Human3.6M (Ionescu
+et al., TPAMI 2014), test subject S11, and are released for research use only.
+"""
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import render
+from ..core.cameras import Camera, CameraRig
+from ..core.fields import FrameFields, PartFields
+from ..core.skeleton import JOINT_INDEX, JOINT_NAMES, LIMBS, NUM_JOINTS, NUM_LIMBS
+
+MOTION_CLIPS_PATH = Path(__file__).with_name('motion_clips.npz')
+MOTION_CLIPS_NOTICE = ('Motion clips from Human3.6M (Ionescu, Papava, Olaru and Sminchisescu, '
+                       'TPAMI 2014), subject S11, 25 fps, mapped to the 14-joint model of '
+                       'mvbayes_ros. Human3.6M is released for research use only.')
+
+# Human3.6M 17-joint order of ../shared/data/mocap/h36m_positions_25fps.npz.
+H36M_JOINTS = ('pelvis', 'right_hip', 'right_knee', 'right_ankle', 'left_hip', 'left_knee',
+               'left_ankle', 'spine', 'thorax', 'neck_nose', 'head_top', 'left_shoulder',
+               'left_elbow', 'left_wrist', 'right_shoulder', 'right_elbow', 'right_wrist')
+# Everyday actions of S11 (no sitting: there are no chairs in the studio), cut to a fixed length.
+DEFAULT_CLIP_ACTIONS = ('walking_1', 'walking_2', 'walkingtogether_1', 'walkingdog_1',
+                        'directions_1', 'discussion_1', 'greeting_1', 'phoning_1', 'posing_1',
+                        'purchases_1', 'smoking_1', 'waiting_1', 'takingphoto_1', 'eating_1')
+
+_MID_HIP = NUM_JOINTS  # index of the hip midpoint appended to the joints for the body shape
+# Body volume as capsules (joint a, joint b, radius m) between joints of the 14-joint model
+# (index NUM_JOINTS is the hip midpoint): a closer person's capsule covering a joint in the
+# image hides that joint from the detector.
+_J = JOINT_INDEX
+BODY_CAPSULES = (
+    (_J['neck'], _MID_HIP, 0.14),
+    (_J['left_shoulder'], _J['left_hip'], 0.08), (_J['right_shoulder'], _J['right_hip'], 0.08),
+    (_J['left_shoulder'], _J['right_shoulder'], 0.06), (_J['left_hip'], _J['right_hip'], 0.08),
+    (_J['left_shoulder'], _J['left_elbow'], 0.05), (_J['left_elbow'], _J['left_wrist'], 0.045),
+    (_J['right_shoulder'], _J['right_elbow'], 0.05),
+    (_J['right_elbow'], _J['right_wrist'], 0.045),
+    (_J['left_hip'], _J['left_knee'], 0.08), (_J['left_knee'], _J['left_ankle'], 0.06),
+    (_J['right_hip'], _J['right_knee'], 0.08), (_J['right_knee'], _J['right_ankle'], 0.06),
+    (_J['nose'], _J['nose'], 0.11),  # the head, a sphere around the nose
+)
+
+
+# --------------------------------------------------------------------------------------------
+# Motion clips
+# --------------------------------------------------------------------------------------------
+
+def h36m_to_joints14(h36m: np.ndarray) -> np.ndarray:
+    """Map Human3.6M 17-joint positions (..., 17, 3) to the 14-joint model (..., 14, 3).
+
+    Limbs map directly; neck := thorax (the base of the neck); nose := halfway from
+    neck_nose to head_top (H36M's neck_nose lies between the neck and the nose).
+    """
+    try:  # the models package owns the canonical mapping; use it when it is there
+        from ..models import mocap
+        mapping = getattr(mocap, 'h36m_to_joints14', None) or getattr(mocap, 'h36m_to_14', None)
+        if mapping is not None:
+            return np.asarray(mapping(h36m), np.float32)
+    except ImportError:
+        pass
+    return _h36m_to_joints14_fallback(h36m)
+
+
+def _h36m_to_joints14_fallback(h36m: np.ndarray) -> np.ndarray:
+    h = {name: h36m[..., i, :] for i, name in enumerate(H36M_JOINTS)}
+    joints = {name: h[name] for name in JOINT_NAMES if name in h}
+    joints['neck'] = h['thorax']
+    joints['nose'] = h['neck_nose'] + 0.5 * (h['head_top'] - h['neck_nose'])
+    return np.stack([joints[name] for name in JOINT_NAMES], axis=-2).astype(np.float32)
+
+
+def build_motion_clips(h36m_path, out_path=MOTION_CLIPS_PATH, subject: str = 'S11',
+                       actions: Sequence[str] = DEFAULT_CLIP_ACTIONS, start: int = 50,
+                       length: int = 250):
+    """Cut clips from the Human3.6M positions file and store them compactly.
+
+    Per frame the hip midpoint (root) is stored as float32 and the joints relative to it as
+    float16 (sub-millimetre within 1 m), so the file stays a few hundred kB.
+    """
+    data = np.load(h36m_path)
+    names, roots, offsets = [], [], []
+    for action in actions:
+        key = f'{subject}/{action}'
+        if key not in data.files:
+            continue
+        joints = h36m_to_joints14(data[key][start:start + length])
+        root = 0.5 * (joints[:, _J['left_hip']] + joints[:, _J['right_hip']])
+        names.append(action)
+        roots.append(root.astype(np.float32))
+        offsets.append((joints - root[:, None]).astype(np.float16))
+    if not names:
+        raise ValueError(f'no clips of {subject} found in {h36m_path}')
+    lengths = np.array([len(r) for r in roots])
+    np.savez_compressed(out_path, names=np.array(names), lengths=lengths,
+                        root=np.concatenate(roots), offsets=np.concatenate(offsets),
+                        joint_names=np.array(JOINT_NAMES), fps=np.float32(25.0),
+                        notice=np.array(MOTION_CLIPS_NOTICE))
+
+
+def load_motion_clips(path=MOTION_CLIPS_PATH) -> List[np.ndarray]:
+    """Load the bundled clips as a list of float32 arrays (frames, 14, 3), metres, z up."""
+    with np.load(path) as data:
+        if tuple(data['joint_names']) != JOINT_NAMES:
+            raise ValueError(f'{path}: joint order differs from core.skeleton')
+        joints = data['root'][:, None].astype(np.float32) + data['offsets'].astype(np.float32)
+        bounds = np.cumsum(data['lengths'])[:-1]
+    return np.split(joints, bounds)
+
+
+# --------------------------------------------------------------------------------------------
+# Cameras
+# --------------------------------------------------------------------------------------------
+
+def look_at_camera(name: str, position, target, image_size: Tuple[int, int],
+                   focal: float) -> Camera:
+    """Build a distortion-free camera at `position` (world, m) looking at `target`."""
+    position = np.asarray(position, float)
+    forward = np.asarray(target, float) - position
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    if np.linalg.norm(right) < 1e-6:  # looking straight down or up: any horizontal x axis
+        right = np.array([1.0, 0.0, 0.0])
+    right /= np.linalg.norm(right)
+    down = np.cross(forward, right)
+    rotation = np.stack([right, down, forward])  # rows: camera x (right), y (down), z (ahead)
+    width, height = image_size
+    intrinsics = np.array([[focal, 0.0, (width - 1) / 2.0],
+                           [0.0, focal, (height - 1) / 2.0],
+                           [0.0, 0.0, 1.0]])
+    return Camera(name=name, K=intrinsics, R=rotation, t=-rotation @ position,
+                  width=int(width), height=int(height))
+
+
+def make_ring_rig(num_cameras: int, radius: float = 4.5, height: float = 2.5,
+                  image_size: Tuple[int, int] = (1032, 776), focal: Optional[float] = None,
+                  target=(0.0, 0.0, 1.0), start_angle: float = 0.0) -> CameraRig:
+    """Place `num_cameras` cameras evenly on a circle of `radius` m, `height` m up.
+
+    All cameras look at `target`. `focal` in pixels defaults to a 65 degree horizontal field
+    of view, enough to see a 4 x 4 m floor from a 4.5 m ring.
+    """
+    if num_cameras < 1:
+        raise ValueError('a ring needs at least one camera')
+    if focal is None:
+        focal = 0.5 * image_size[0] / np.tan(np.radians(65.0) / 2.0)
+    angles = start_angle + 2.0 * np.pi * np.arange(num_cameras) / num_cameras
+    cameras = [look_at_camera(str(i), (radius * np.cos(a), radius * np.sin(a), height), target,
+                              image_size, focal) for i, a in enumerate(angles)]
+    return CameraRig(cameras)
+
+
+# --------------------------------------------------------------------------------------------
+# Scene
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class NoiseConfig:
+    """What makes the synthetic detections imperfect; the defaults give clean fields."""
+
+    jitter_px: float = 0.0          # std of the Gaussian pixel jitter of detected joints
+    miss_rate: float = 0.0          # probability that a visible joint is not detected
+    false_peaks: float = 0.0        # mean number of false peaks per camera and joint (Poisson)
+    false_peak_score: Tuple[float, float] = (0.3, 0.8)
+    score_range: Tuple[float, float] = (1.0, 1.0)  # peak heights of true detections
+    paf_range: Tuple[float, float] = (1.0, 1.0)    # PAF weights of true limbs
+    occlusion: bool = False         # hide joints behind a closer person's body
+    occlusion_scale: float = 1.0    # scales the body capsule radii
+    camera_drop_rate: float = 0.0   # probability that a camera delivers nothing in a frame
+
+    @staticmethod
+    def realistic() -> 'NoiseConfig':
+        """Noise of the order of an OpenPose detector on studio footage."""
+        return NoiseConfig(jitter_px=2.0, miss_rate=0.05, false_peaks=0.3,
+                           score_range=(0.6, 1.0), paf_range=(0.6, 1.0), occlusion=True)
+
+
+@dataclass
+class SceneConfig:
+    """Scene layout and rendering settings."""
+
+    num_people: int = 3
+    num_frames: int = 100
+    volume: Tuple[Tuple[float, float], Tuple[float, float]] = ((-1.8, 1.8), (-1.8, 1.8))
+    min_separation: float = 0.7     # closest allowed hip-midpoint distance between people, m
+    enter_exit: bool = False        # random entry and exit frames (else present throughout)
+    min_presence: int = 30          # shortest stay in frames when enter_exit is set
+    presence: Optional[Sequence[Tuple[int, int]]] = None  # explicit [enter, exit) per person
+    stride: float = 8.0             # image pixels per field cell
+    sigma_px: float = render.DEFAULT_SIGMA_PX
+    paf_half_width_px: Optional[float] = None  # defaults to the stride
+    fps: float = 25.0
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
+
+
+@dataclass
+class SyntheticFrame:
+    """One frame: the tracker's input and the ground truth behind it."""
+
+    index: int
+    fields: FrameFields
+    person_ids: np.ndarray      # (P,) ids of the people present
+    joints: np.ndarray          # (P, 14, 3) their 3D joints, world metres
+    visible: np.ndarray         # (C, P, 14) bool: detected in each camera
+    in_view: np.ndarray         # (C, P, 14) bool: inside each image, in front of the camera
+    occluded: np.ndarray        # (C, P, 14) bool: in view but hidden behind a closer person
+    candidates: List[List[np.ndarray]]  # per camera, per joint (n, 3) [u, v, score]
+    owners: List[List[np.ndarray]]      # per camera, per joint (n,) person id, -1: false peak
+    segments: List[List[np.ndarray]]    # per camera, per limb (m, 5) [ua, va, ub, vb, weight]
+
+    def views_per_joint(self) -> np.ndarray:
+        """Return (P, 14) how many cameras detected each joint."""
+        return self.visible.sum(axis=0)
+
+
+class SyntheticScene:
+    """A deterministic multi-person scene seen by a camera rig."""
+
+    def __init__(self, rig: CameraRig, config: Optional[SceneConfig] = None, seed: int = 0,
+                 clips: Optional[Sequence[np.ndarray]] = None):
+        """Lay out the scene: who is present when, and every person's 3D motion."""
+        self.rig = rig
+        self.config = config or SceneConfig()
+        self.seed = int(seed)
+        self.clips = list(clips) if clips is not None else load_motion_clips()
+        rng = np.random.default_rng([self.seed, 0x5CE7E])
+        self.presence = self._draw_presence(rng)
+        self.trajectories = self._draw_trajectories(rng)  # (N, T, 14, 3)
+        self.person_ids = np.arange(self.config.num_people)
+        self._hidden = np.zeros((len(rig), self.config.num_people, self.config.num_frames), bool)
+
+    # ---- layout -------------------------------------------------------------------------
+
+    def _draw_presence(self, rng) -> np.ndarray:
+        cfg = self.config
+        frames = cfg.num_frames
+        if cfg.presence is not None:
+            if len(cfg.presence) != cfg.num_people:
+                raise ValueError('presence needs one (enter, exit) pair per person')
+            return np.clip(np.asarray(cfg.presence, int), 0, frames)
+        presence = np.tile([0, frames], (cfg.num_people, 1))
+        if cfg.enter_exit:
+            stay = min(cfg.min_presence, frames)
+            for person in range(cfg.num_people):
+                length = int(rng.integers(stay, frames + 1))
+                enter = int(rng.integers(0, frames - length + 1))
+                presence[person] = enter, enter + length
+        return presence
+
+    def _clip_motion(self, rng, num_frames) -> np.ndarray:
+        """Play a random clip from a random start, ping-ponging when it is too short."""
+        clip = self.clips[int(rng.integers(len(self.clips)))]
+        period = max(2 * len(clip) - 2, 1)
+        frames = (int(rng.integers(len(clip))) + np.arange(num_frames)) % period
+        frames = np.where(frames < len(clip), frames, period - frames)
+        motion = clip[frames].astype(float)
+        root = 0.5 * (motion[:, _J['left_hip']] + motion[:, _J['right_hip']])
+        centre = 0.5 * (root.min(axis=0) + root.max(axis=0))
+        motion[..., :2] -= centre[:2]
+        yaw = rng.uniform(0.0, 2.0 * np.pi)
+        rotation = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+        motion[..., :2] = motion[..., :2] @ rotation.T
+        return motion
+
+    def _draw_trajectories(self, rng) -> np.ndarray:
+        cfg = self.config
+        (x0, x1), (y0, y1) = cfg.volume
+        placed = []
+        for person in range(cfg.num_people):
+            best, best_gap = None, -np.inf
+            for _ in range(60):  # rejection sampling: inside the volume and apart from others
+                motion = self._clip_motion(rng, cfg.num_frames)
+                root = 0.5 * (motion[:, _J['left_hip'], :2] + motion[:, _J['right_hip'], :2])
+                span_low, span_high = root.min(axis=0), root.max(axis=0)
+                low = np.array([x0, y0]) - span_low
+                high = np.array([x1, y1]) - span_high
+                offset = rng.uniform(np.minimum(low, high), np.maximum(low, high))
+                motion[..., :2] += offset
+                gap = self._separation(motion, person, placed)
+                if gap > best_gap:
+                    best, best_gap = motion, gap
+                if gap >= cfg.min_separation:
+                    break
+            placed.append(best)
+        if not placed:
+            return np.zeros((0, cfg.num_frames, NUM_JOINTS, 3))
+        return np.stack(placed)
+
+    def _separation(self, motion, person, placed) -> float:
+        """Closest hip-midpoint distance to the people placed so far while both are present."""
+        if not placed:
+            return np.inf
+        root = 0.5 * (motion[:, _J['left_hip'], :2] + motion[:, _J['right_hip'], :2])
+        gap = np.inf
+        for other, other_motion in enumerate(placed):
+            both = self._present_mask(person) & self._present_mask(other)
+            if not both.any():
+                continue
+            other_root = 0.5 * (other_motion[:, _J['left_hip'], :2]
+                                + other_motion[:, _J['right_hip'], :2])
+            gap = min(gap, np.linalg.norm(root[both] - other_root[both], axis=1).min())
+        return gap
+
+    def _present_mask(self, person) -> np.ndarray:
+        enter, leave = self.presence[person]
+        frames = np.arange(self.config.num_frames)
+        return (frames >= enter) & (frames < leave)
+
+    # ---- per-frame rendering ------------------------------------------------------------
+
+    def __len__(self):
+        """Return the number of frames."""
+        return self.config.num_frames
+
+    def __iter__(self):
+        """Iterate over all frames in order."""
+        return (self.frame(t) for t in range(len(self)))
+
+    def present(self, t: int) -> np.ndarray:
+        """Return the indices of the people present in frame t."""
+        return np.nonzero((self.presence[:, 0] <= t) & (t < self.presence[:, 1]))[0]
+
+    def hide(self, person: int, cameras: Sequence[int], frames: Sequence[int]):
+        """Force a person undetected in some cameras over some frames (scripted occlusion)."""
+        self._hidden[np.ix_(list(cameras), [person], list(frames))] = True
+
+    def ground_truth(self):
+        """Return per frame (person ids, joints (P, 14, 3)) for the evaluators."""
+        return [(self.person_ids[self.present(t)], self.trajectories[self.present(t), t])
+                for t in range(len(self))]
+
+    def frame(self, t: int) -> SyntheticFrame:
+        """Generate frame t (0-based); the same (seed, t) always gives the same frame."""
+        if not 0 <= t < len(self):
+            raise IndexError(f'frame {t} outside 0..{len(self) - 1}')
+        cfg, noise = self.config, self.config.noise
+        rng = np.random.default_rng([self.seed, 1, t])
+        people = self.present(t)
+        joints = self.trajectories[people, t] if len(people) else np.zeros((0, NUM_JOINTS, 3))
+        num_cams = len(self.rig)
+        uv, depth = self.rig.project(joints)        # (C, P, 14, 2), (C, P, 14)
+        in_view = self.rig.in_image(uv) & (depth > 0.1)
+        occluded = self._occlusion(joints, uv, depth) & in_view if noise.occlusion \
+            else np.zeros_like(in_view)
+        hidden = self._hidden[:, people, t][..., None] if len(people) else False
+        missed = rng.random(in_view.shape) < noise.miss_rate
+        visible = in_view & ~occluded & ~missed & ~hidden
+        uv_noisy = uv + rng.normal(0.0, noise.jitter_px, uv.shape) if noise.jitter_px > 0 else uv
+        # A jittered joint must stay inside the image it was detected in.
+        visible &= self.rig.in_image(uv_noisy)
+        scores = rng.uniform(*noise.score_range, visible.shape)
+        limb_weights = rng.uniform(*noise.paf_range, (num_cams, len(people), NUM_LIMBS))
+        dropped = rng.random(num_cams) < noise.camera_drop_rate
+
+        per_camera, candidates, owners, segments = [], [], [], []
+        limb_a = np.array([a for a, _ in LIMBS])
+        limb_b = np.array([b for _, b in LIMBS])
+        for cam in range(num_cams):
+            width, height = self.rig.image_sizes[cam]
+            cam_cands, cam_owners = [], []
+            num_false = rng.poisson(noise.false_peaks, NUM_JOINTS) if noise.false_peaks > 0 \
+                else np.zeros(NUM_JOINTS, int)
+            for joint in range(NUM_JOINTS):
+                seen = visible[cam, :, joint]
+                true = np.column_stack([uv_noisy[cam, seen, joint], scores[cam, seen, joint]])
+                false = np.column_stack([rng.uniform(0, width - 1, num_false[joint]),
+                                         rng.uniform(0, height - 1, num_false[joint]),
+                                         rng.uniform(*noise.false_peak_score, num_false[joint])])
+                cam_cands.append(np.concatenate([true, false]).reshape(-1, 3))
+                cam_owners.append(np.concatenate([self.person_ids[people][seen],
+                                                  -np.ones(num_false[joint], int)]))
+            both = visible[cam][:, limb_a] & visible[cam][:, limb_b]  # (P, L)
+            cam_segs = []
+            for limb in range(NUM_LIMBS):
+                seen = both[:, limb]
+                cam_segs.append(np.column_stack([
+                    uv_noisy[cam, seen, limb_a[limb]], uv_noisy[cam, seen, limb_b[limb]],
+                    limb_weights[cam, seen, limb]]).reshape(-1, 5))
+            candidates.append(cam_cands)
+            owners.append(cam_owners)
+            segments.append(cam_segs)
+            if dropped[cam]:
+                per_camera.append(None)
+                continue
+            size = (int(width), int(height))
+            conf = render.render_confidence(cam_cands, size, cfg.stride, cfg.sigma_px)
+            paf = render.render_paf(cam_segs, size, cfg.stride,
+                                    cfg.paf_half_width_px or cfg.stride)
+            per_camera.append(PartFields(conf, paf, cfg.stride))
+        if all(f is None for f in per_camera):  # FrameFields needs one camera: keep the first
+            per_camera[0] = PartFields(*self._empty_fields(0), cfg.stride)
+        fields = FrameFields.stack(per_camera, stamp=t / cfg.fps)
+        return SyntheticFrame(t, fields, self.person_ids[people], joints, visible, in_view,
+                              occluded, candidates, owners, segments)
+
+    def _empty_fields(self, cam):
+        rows, cols = render.field_shape(tuple(self.rig.image_sizes[cam]), self.config.stride)
+        return (np.zeros((NUM_JOINTS, rows, cols), np.float32),
+                np.zeros((NUM_LIMBS, 2, rows, cols), np.float32))
+
+    def _occlusion(self, joints, uv, depth) -> np.ndarray:
+        """Mask (C, P, 14): joint hidden behind another, closer person's body capsule."""
+        num_cams, num_people = depth.shape[:2]
+        if num_people < 2:
+            return np.zeros(depth.shape, bool)
+        # Hip midpoint appended so that the torso capsule has its lower end.
+        mid_uv, mid_depth = self.rig.project(
+            0.5 * (joints[:, _J['left_hip']] + joints[:, _J['right_hip']]))
+        uv_ext = np.concatenate([uv, mid_uv[:, :, None]], axis=2)         # (C, P, 15, 2)
+        depth_ext = np.concatenate([depth, mid_depth[:, :, None]], axis=2)
+        cap_a = np.array([a for a, _, _ in BODY_CAPSULES])
+        cap_b = np.array([b for _, b, _ in BODY_CAPSULES])
+        radius = np.array([r for _, _, r in BODY_CAPSULES]) * self.config.noise.occlusion_scale
+        a, b = uv_ext[:, :, cap_a], uv_ext[:, :, cap_b]                   # (C, Q, K, 2)
+        da, db = depth_ext[:, :, cap_a], depth_ext[:, :, cap_b]           # (C, Q, K)
+        point = uv[:, :, :, None, None, :]                                # (C, P, J, 1, 1, 2)
+        seg = (b - a)[:, None, None]                                      # (C, 1, 1, Q, K, 2)
+        rel = point - a[:, None, None]
+        length2 = np.maximum((seg ** 2).sum(-1), 1e-9)
+        along = np.clip((rel * seg).sum(-1) / length2, 0.0, 1.0)          # (C, P, J, Q, K)
+        closest = a[:, None, None] + along[..., None] * seg
+        dist = np.linalg.norm(point - closest, axis=-1)
+        cap_depth = da[:, None, None] + along * (db - da)[:, None, None]
+        focal = self.rig.K[:, 0, 0].reshape(num_cams, 1, 1, 1, 1)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            radius_px = focal * radius / cap_depth
+            covers = (dist < radius_px) & (cap_depth > 0.1) \
+                & (cap_depth + radius < depth[..., None, None])
+        others = ~np.eye(num_people, dtype=bool)[None, :, None, :, None]  # not oneself
+        return np.any(covers & others, axis=(3, 4))
+
+
+# --------------------------------------------------------------------------------------------
+# Writer to the Shelf detection layout (OpenPose BODY_25 candidates + PAF score matrices)
+# --------------------------------------------------------------------------------------------
+
+# BODY_25 joint -> 14-joint index; 8 (MidHip) is the mean of the hips; the rest stay empty.
+BODY25_FROM_JOINTS14 = {0: _J['nose'], 1: _J['neck'], 2: _J['right_shoulder'],
+                        3: _J['right_elbow'], 4: _J['right_wrist'], 5: _J['left_shoulder'],
+                        6: _J['left_elbow'], 7: _J['left_wrist'], 9: _J['right_hip'],
+                        10: _J['right_knee'], 11: _J['right_ankle'], 12: _J['left_hip'],
+                        13: _J['left_knee'], 14: _J['left_ankle']}
+BODY25_MID_HIP = 8
+BODY25_NUM_JOINTS = 25
+BODY25_LIMBS = ((1, 8), (9, 10), (10, 11), (8, 9), (8, 12), (12, 13), (13, 14), (1, 2), (2, 3),
+                (3, 4), (2, 17), (1, 5), (5, 6), (6, 7), (5, 18), (1, 0), (0, 15), (0, 16),
+                (15, 17), (16, 18), (14, 19), (19, 20), (14, 21), (11, 22), (22, 23), (11, 24))
+
+
+def _body25_candidates(frame: SyntheticFrame, cam: int):
+    """BODY_25 candidates (25 arrays (n, 3) in pixels) and their owners for one camera."""
+    cands = [np.zeros((0, 3))] * BODY25_NUM_JOINTS
+    owners = [np.zeros(0, int)] * BODY25_NUM_JOINTS
+    for body25, ours in BODY25_FROM_JOINTS14.items():
+        cands[body25] = frame.candidates[cam][ours]
+        owners[body25] = frame.owners[cam][ours]
+    # MidHip of every person with both hips detected: mean position, lower score.
+    left, right = _J['left_hip'], _J['right_hip']
+    lo, ro = frame.owners[cam][left], frame.owners[cam][right]
+    common = np.intersect1d(lo[lo >= 0], ro[ro >= 0])
+    if len(common):
+        lc = frame.candidates[cam][left][np.searchsorted(lo[lo >= 0], common)]
+        rc = frame.candidates[cam][right][np.searchsorted(ro[ro >= 0], common)]
+        mid = 0.5 * (lc + rc)
+        mid[:, 2] = np.minimum(lc[:, 2], rc[:, 2])
+        cands[BODY25_MID_HIP], owners[BODY25_MID_HIP] = mid, common
+    return cands, owners
+
+
+def write_detection_layout(scene: SyntheticScene, out_dir, frames: Optional[Sequence[int]] = None,
+                           write_ground_truth: bool = True):
+    """Write a scene in the Shelf detection layout (see ../shared/data/README.md).
+
+    `calibration.json` (per camera K, RT, imgSize), `detections/<camera>.txt` with OpenPose
+    BODY_25 candidates (normalised to [0, 1] by (width - 1, height - 1)) and per BODY_25 limb a
+    PAF score matrix between candidates: the limb's affinity weight where both candidates
+    belong to the same person and that limb was detected, else 0. With `write_ground_truth`,
+    `ground_truth.json` holds per frame the ids and 14-joint 3D positions of the people present.
+    """
+    out_dir = Path(out_dir)
+    (out_dir / 'detections').mkdir(parents=True, exist_ok=True)
+    frames = list(range(len(scene)) if frames is None else frames)
+    calibration = {}
+    for cam in scene.rig.cameras:
+        rt = np.hstack([cam.R, cam.t[:, None]])
+        calibration[cam.name] = {'K': cam.K.ravel().tolist(), 'RT': rt.ravel().tolist(),
+                                 'imgSize': [int(cam.width), int(cam.height)]}
+    (out_dir / 'calibration.json').write_text(json.dumps(calibration, indent=1))
+    lines = [[f'4\t{len(frames)}'] for _ in scene.rig.cameras]
+    ground_truth = []
+    limb_of_pair = {pair: i for i, pair in enumerate(LIMBS)}
+    for t in frames:
+        frame = scene.frame(t)
+        ground_truth.append({'frame': int(t), 'ids': frame.person_ids.tolist(),
+                             'joints': np.round(frame.joints, 5).tolist()})
+        for cam_index, cam in enumerate(scene.rig.cameras):
+            cands, owners = _body25_candidates(frame, cam_index)
+            out = lines[cam_index]
+            scale = np.array([cam.width - 1, cam.height - 1, 1.0])
+            for joint in range(BODY25_NUM_JOINTS):
+                block = (cands[joint] / scale).T if len(cands[joint]) else np.zeros((3, 0))
+                out.append(str(len(cands[joint])))
+                out.extend(' '.join(f'{v:.6f}' for v in row) for row in block)
+            weights = _limb_weights(frame, cam_index, limb_of_pair)
+            for a, b in BODY25_LIMBS:
+                score = (owners[a][:, None] == owners[b][None, :]) & (owners[a][:, None] >= 0)
+                value = np.zeros(score.shape)
+                for i, j in zip(*np.nonzero(score)):
+                    value[i, j] = weights.get((a, b, int(owners[a][i])), 1.0)
+                out.extend(' '.join(f'{v:.6f}' for v in row) for row in value)
+    for cam_index, cam in enumerate(scene.rig.cameras):
+        (out_dir / 'detections' / f'{cam.name}.txt').write_text('\n'.join(lines[cam_index])
+                                                                + '\n')
+    if write_ground_truth:
+        (out_dir / 'ground_truth.json').write_text(json.dumps(ground_truth))
+
+
+def _limb_weights(frame: SyntheticFrame, cam: int, limb_of_pair) -> dict:
+    """Map (BODY_25 a, BODY_25 b, person id) -> the PAF weight rendered for that limb."""
+    ours_of = dict(BODY25_FROM_JOINTS14)
+    weights = {}
+    for a, b in BODY25_LIMBS:
+        if a not in ours_of or b not in ours_of:
+            continue
+        pair = (ours_of[a], ours_of[b])
+        limb = limb_of_pair.get(pair, limb_of_pair.get(pair[::-1]))
+        if limb is None:
+            continue
+        segs = frame.segments[cam][limb]
+        la, lb = LIMBS[limb]
+        # Owners of a limb's segments: the people who have both of its joints detected.
+        owners = np.intersect1d(frame.owners[cam][la], frame.owners[cam][lb])
+        owners = owners[owners >= 0]
+        for owner, seg in zip(owners, segs):
+            weights[(a, b, int(owner))] = float(seg[4])
+    return weights
