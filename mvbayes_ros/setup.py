@@ -1,6 +1,6 @@
 """Packaging of the mvbayes_ros ament_python package."""
-import os
 from glob import glob
+import os
 
 from setuptools import find_packages, setup
 

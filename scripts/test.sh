@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# README command 2 (and CI): set up (fast when nothing changed), then run every test of
+# mvbayes_ros with pytest. Extra arguments go to pytest, e.g. `bash scripts/test.sh -k sync`.
+# Exits non-zero when setup or any test fails.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+bash scripts/setup.sh
+# shellcheck disable=SC1091
+source scripts/env.sh
+python -m pytest mvbayes_ros/test -q -p no:cacheprovider "$@"
