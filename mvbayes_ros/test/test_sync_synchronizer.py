@@ -1,0 +1,258 @@
+"""Tests of the ROS-free stamp synchroniser (mvbayes_ros.ros.sync)."""
+from mvbayes_ros.ros.sync import NANOSECONDS, StampSynchronizer
+import pytest
+
+PERIOD = 0.04  # 25 Hz
+CAMS = ('a', 'b', 'c')
+
+
+def ns(seconds):
+    return int(round(seconds * NANOSECONDS))
+
+
+def make(**kwargs):
+    options = {'slop': 0.01, 'queue_depth': 10, 'max_delay': 0.1, 'camera_timeout': 1.0,
+               'jump_threshold': 1.0}
+    options.update(kwargs)
+    return StampSynchronizer(CAMS, **options)
+
+
+def feed(sync, events):
+    """Feed (camera, stamp s, now s) triples; return all emitted groups."""
+    groups = []
+    for camera, stamp, now in events:
+        groups += sync.add(camera, ns(stamp), (camera, stamp), now)
+    return groups
+
+
+def frame(k, cams=CAMS, jitter=0.0):
+    """Events of frame k, every camera arriving 1 ms apart with the given stamp jitter."""
+    return [(c, k * PERIOD + jitter * i, k * PERIOD + 0.001 * i) for i, c in enumerate(cams)]
+
+
+def test_complete_groups_in_order():
+    sync = make()
+    groups = feed(sync, sum((frame(k, jitter=0.003) for k in range(5)), []))
+    assert [g.reason for g in groups] == ['complete'] * 5
+    assert [g.stamp_ns for g in groups] == [ns(k * PERIOD) for k in range(5)]
+    assert all(set(g.messages) == set(CAMS) and g.complete for g in groups)
+    assert groups[2].stamps_ns['c'] == ns(2 * PERIOD + 0.006)
+    assert sync.stats.groups_complete == 5 and sync.stats.groups_partial == 0
+    assert sum(sync.stats.dropped.values()) == 0
+    assert sync.pending() == {'a': 0, 'b': 0, 'c': 0}
+
+
+def test_slop_separates_groups():
+    sync = make(slop=0.005, max_delay=10.0)
+    groups = feed(sync, [('a', 1.0, 0.0), ('b', 1.004, 0.0), ('c', 1.02, 0.0)])
+    # c is outside the slop: with ordered delivery it skipped frame 1.0.
+    assert len(groups) == 1
+    assert set(groups[0].messages) == {'a', 'b'}
+    assert groups[0].missing == ('c',) and groups[0].reason == 'skipped'
+    assert sync.pending()['c'] == 1
+
+
+def test_reordering_across_cameras():
+    """Cameras arrive with different latencies, so their frames interleave out of order."""
+    latency = {'a': 0.0, 'b': 0.09, 'c': 0.05}  # b runs more than two frames behind a
+    events = sorted(((c, k * PERIOD, k * PERIOD + latency[c]) for k in range(20) for c in CAMS),
+                    key=lambda e: e[2])
+    assert [e[0] for e in events[:5]] == ['a', 'a', 'c', 'a', 'b']
+    sync = make(max_delay=0.2)
+    groups = feed(sync, events)
+    assert [g.reason for g in groups] == ['complete'] * 20
+    assert [g.stamp_ns for g in groups] == [ns(k * PERIOD) for k in range(20)]
+    assert sum(sync.stats.dropped.values()) == 0
+
+
+def test_reordering_within_camera_waits_when_not_assumed_ordered():
+    sync = make(assume_ordered=False)
+    groups = feed(sync, [('a', 0.0, 0.0), ('b', 0.0, 0.0),
+                         ('c', 0.04, 0.01), ('c', 0.0, 0.02)])  # c delivers frames swapped
+    assert [g.reason for g in groups] == ['complete']
+    assert groups[0].stamps_ns['c'] == 0
+    groups = feed(sync, [('a', 0.04, 0.05), ('b', 0.04, 0.05)])
+    assert [g.reason for g in groups] == ['complete']
+    assert sync.stats.dropped['late'] == 0
+
+
+def test_reordering_within_camera_with_ordered_assumption_drops_late():
+    sync = make(assume_ordered=True)
+    groups = feed(sync, [('a', 0.0, 0.0), ('b', 0.0, 0.0),
+                         ('c', 0.04, 0.01), ('c', 0.0, 0.02)])
+    assert [g.reason for g in groups] == ['skipped']
+    assert groups[0].missing == ('c',)
+    assert sync.stats.dropped['late'] == 1
+
+
+def test_late_message_after_timeout_is_dropped():
+    sync = make(assume_ordered=False)
+    assert feed(sync, [('a', 0.0, 0.0), ('b', 0.0, 0.0)]) == []
+    assert sync.poll(0.05) == []
+    groups = sync.poll(0.1)
+    assert [g.reason for g in groups] == ['timeout'] and groups[0].missing == ('c',)
+    assert feed(sync, [('c', 0.005, 0.11)]) == []
+    assert sync.stats.dropped['late'] == 1
+    assert sync.stats.missed['c'] == 1
+
+
+def test_camera_dropping_frames():
+    """Camera c loses every third frame: those frames are tracked with a and b."""
+    sync = make()
+    events = []
+    for k in range(12):
+        cams = ('a', 'b') if k % 3 == 1 else CAMS
+        events += frame(k, cams)
+    groups = feed(sync, events)
+    groups += sync.poll(100.0)
+    assert [g.stamp_ns for g in groups] == [ns(k * PERIOD) for k in range(12)]
+    for k, group in enumerate(groups):
+        if k % 3 == 1:
+            assert group.missing == ('c',) and group.reason in ('skipped', 'timeout')
+        else:
+            assert group.complete
+    assert sync.stats.missed['c'] == 4
+    assert sync.stats.emitted['c'] == 8
+
+
+def test_dropped_frame_waits_at_most_max_delay_without_later_stamp():
+    sync = make(max_delay=0.1)
+    assert feed(sync, [('a', 0.0, 0.0), ('b', 0.0, 0.001)]) == []
+    assert sync.poll(0.099) == []
+    [group] = sync.poll(0.1)
+    assert group.reason == 'timeout' and group.missing == ('c',)
+
+
+def test_camera_dies_and_comes_back():
+    sync = make(camera_timeout=0.5)
+    groups = feed(sync, frame(0))
+    assert groups[0].complete
+    now = 0.0
+    partial = []
+    for k in range(1, 40):  # c dies after frame 0
+        now = k * PERIOD
+        partial += feed(sync, [('a', k * PERIOD, now), ('b', k * PERIOD, now + 0.001)])
+        partial += sync.poll(now + 0.002)
+    events = sync.drain_events()
+    assert [e.kind for e in events] == ['camera_dead'] and events[0].camera == 'c'
+    assert sync.dead_cameras == ('c',)
+    # Once dead, frames are emitted on arrival of a and b without waiting for max_delay.
+    dead_since = 0.5
+    after = [g for g in partial if g.stamp > dead_since + PERIOD]
+    assert after and all(g.reason == 'skipped' and g.missing == ('c',) for g in after)
+    assert len(partial) == 39
+    # c comes back: its first frame arrives after a and b were grouped without it (late);
+    # from then on it is waited for again.
+    groups = feed(sync, frame(40))
+    assert len(groups) == 1 and groups[0].missing == ('c',)
+    assert sync.stats.dropped['late'] == 1
+    assert [e.kind for e in sync.drain_events()] == ['camera_alive']
+    groups = feed(sync, frame(41))
+    assert len(groups) == 1 and groups[0].complete
+    assert sync.dead_cameras == ()
+
+
+def test_camera_never_heard_from_is_waited_for_then_declared_dead():
+    sync = make(camera_timeout=0.3, max_delay=0.1)
+    groups = []
+    for k in range(12):
+        now = k * PERIOD
+        groups += feed(sync, [('a', now, now), ('b', now, now)])
+        groups += sync.poll(now)
+    kinds = [e.kind for e in sync.drain_events()]
+    assert kinds == ['camera_dead']
+    # The first frames waited for c (timeout), later ones did not (skipped).
+    assert groups[0].reason == 'timeout'
+    assert groups[-1].reason == 'skipped'
+    assert all(g.missing == ('c',) for g in groups)
+
+
+def test_duplicates_are_dropped_and_counted():
+    sync = make(max_delay=10.0)
+    groups = feed(sync, [('a', 0.0, 0.0), ('a', 0.0, 0.001), ('b', 0.0, 0.002),
+                         ('c', 0.0, 0.003), ('c', 0.0, 0.004), ('b', 0.0, 0.005)])
+    assert len(groups) == 1 and groups[0].complete
+    assert groups[0].messages['a'] == ('a', 0.0)
+    assert sync.stats.dropped['duplicate'] == 3
+    assert sync.stats.accepted == {'a': 1, 'b': 1, 'c': 1}
+
+
+def test_backward_jump_resets_and_warns():
+    """A looping bag: stamps restart at 0 on every camera, one after the other."""
+    sync = make()
+    groups = feed(sync, sum((frame(k) for k in range(50)), []))
+    assert len(groups) == 50
+    # Frame 50 is in flight when the loop restarts: a and b arrive on the old timeline,
+    # then a's first looped message comes, before b's and c's.
+    assert feed(sync, [('a', 50 * PERIOD, 2.0), ('b', 50 * PERIOD, 2.001)]) == []
+    groups = feed(sync, [('a', 0.0, 2.04)])
+    events = sync.drain_events()
+    assert [e.kind for e in events] == ['time_jump'] and events[0].camera == 'a'
+    assert 'bag loop' in events[0].detail
+    assert sync.stats.time_jumps == 1
+    assert sync.stats.dropped['reset'] == 2
+    # c is still on the old timeline: its old frame 50 is dropped, not grouped.
+    groups += feed(sync, [('c', 50 * PERIOD, 2.041), ('b', 0.0, 2.042), ('c', 0.0, 2.043)])
+    assert sync.stats.dropped['reset'] == 3
+    assert [g.reason for g in groups] == ['complete']
+    assert groups[0].stamp_ns == 0
+    groups = feed(sync, sum((frame(k) for k in range(1, 5)), []))
+    assert [g.stamp_ns for g in groups] == [ns(k * PERIOD) for k in range(1, 5)]
+    assert all(g.complete for g in groups)
+    assert sync.stats.time_jumps == 1
+    assert sync.stats.dropped['late'] == 0
+
+
+def test_small_backward_step_is_late_not_a_jump():
+    sync = make()
+    feed(sync, frame(10))
+    feed(sync, [('a', 9 * PERIOD, 1.0)])
+    assert sync.stats.time_jumps == 0
+    assert sync.stats.dropped['late'] == 1
+
+
+def test_queue_overflow_drops_oldest():
+    sync = make(queue_depth=3, max_delay=100.0, camera_timeout=100.0, assume_ordered=False)
+    feed(sync, [('c', 0.0, 0.0)])
+    sync.add('c', ns(0.0), None, 0.0)  # duplicate keeps c alive but adds nothing
+    groups = feed(sync, [('a', k * PERIOD, 0.01 * k) for k in range(1, 6)])
+    # c's frame 0 forms a group alone only after max_delay; meanwhile a overflows.
+    assert groups == []
+    assert sync.pending()['a'] == 3
+    assert sync.stats.dropped['overflow'] == 2
+    groups = sync.poll(1000.0)
+    assert groups[0].stamp_ns == 0 and set(groups[0].messages) == {'c'}
+    assert [g.stamp_ns for g in groups[1:]] == [ns(k * PERIOD) for k in (3, 4, 5)]
+
+
+def test_unknown_camera_is_counted():
+    sync = make()
+    assert sync.add('z', ns(0.0), None, 0.0) == []
+    assert sync.stats.dropped['unknown_camera'] == 1
+    assert sync.pending() == {'a': 0, 'b': 0, 'c': 0}
+
+
+def test_second_message_in_window_is_superseded():
+    sync = make(slop=0.01)
+    groups = feed(sync, [('a', 0.0, 0.0), ('a', 0.005, 0.001), ('b', 0.0, 0.002),
+                         ('c', 0.002, 0.003)])
+    assert len(groups) == 1 and groups[0].stamps_ns['a'] == 0
+    assert sync.stats.dropped['superseded'] == 1
+    assert sync.pending()['a'] == 0
+
+
+def test_single_camera_emits_immediately():
+    sync = StampSynchronizer(['only'], slop=0.01, queue_depth=2, max_delay=1.0)
+    [group] = sync.add('only', 5, 'm', 0.0)
+    assert group.complete and group.messages == {'only': 'm'} and group.stamp_ns == 5
+
+
+@pytest.mark.parametrize('kwargs', [
+    {'cameras': []}, {'cameras': ['a', 'a']}, {'slop': -1.0}, {'slop': float('nan')},
+    {'queue_depth': 0}, {'max_delay': float('inf')}, {'camera_timeout': -0.1},
+])
+def test_invalid_configuration(kwargs):
+    options = {'cameras': CAMS, 'slop': 0.01, 'queue_depth': 3, 'max_delay': 0.1}
+    options.update(kwargs)
+    with pytest.raises(ValueError):
+        StampSynchronizer(**options)
