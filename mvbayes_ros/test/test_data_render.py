@@ -1,11 +1,10 @@
 """Tests of the part-field renderer."""
 import time
 
-import numpy as np
-import pytest
-
 from mvbayes_ros.core.skeleton import NUM_JOINTS, NUM_LIMBS
 from mvbayes_ros.data.render import field_shape, render_confidence, render_paf
+import numpy as np
+import pytest
 
 SIZE = (1032, 776)  # Shelf image, width x height
 

@@ -2,14 +2,13 @@
 import gzip
 from pathlib import Path
 
-import numpy as np
-import pytest
-
 from mvbayes_ros.core.skeleton import JOINT_INDEX, LIMB_NAMES, NUM_JOINTS
 from mvbayes_ros.data.body25 import (
     B25, BODY25_LIMBS, Body25Detections, chain_affinity, compose_affinity, joint_candidates,
     limb_segments, NUM_BODY25_JOINTS, to_part_fields)
 from mvbayes_ros.data.shelf import load_shelf, read_detections, read_ground_truth
+import numpy as np
+import pytest
 
 SHELF_DIR = Path(__file__).resolve().parents[2] / 'data' / 'shelf'
 

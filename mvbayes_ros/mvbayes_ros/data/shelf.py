@@ -13,8 +13,8 @@ Layout of a Shelf folder (the files may also be gzip-compressed, with a `.gz` su
 
 The detection files cover dataset frames 300..600 (`FIRST_FRAME`), the ground truth 300..450.
 """
-import gzip
 from dataclasses import dataclass, field
+import gzip
 from pathlib import Path
 from typing import Dict, List, Tuple
 
