@@ -11,8 +11,8 @@ deterministic from the scene seed, and any frame can be generated on its own.
 The bundled motion clips (`motion_clips.npz` beside this file) are taken from Human3.6M (Ionescu
 et al., TPAMI 2014), test subject S11, and are released for research use only.
 """
-import json
 from dataclasses import dataclass, field
+import json
 from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
 
