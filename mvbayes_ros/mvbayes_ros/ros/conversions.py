@@ -1,0 +1,230 @@
+"""Conversions between ROS messages and the ROS-free core's arrays.
+
+Also the one place that maps calibration camera names to ROS topic namespaces
+(:func:`camera_namespace`): every node, converter and config of the project uses it.
+"""
+import math
+import re
+from typing import Iterable, Optional, Sequence
+
+from geometry_msgs.msg import Point
+from mvbayes_msgs.msg import PartFields as PartFieldsMsg
+from mvbayes_msgs.msg import TrackedSkeleton, TrackedSkeletonArray
+import numpy as np
+
+from ..core.fields import PartFields
+from ..core.skeleton import JOINT_NAMES, LIMB_NAMES, NUM_JOINTS
+
+_TOKEN = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
+# Largest field plane we accept (cells); guards against absurd height/width fields before the
+# byte counts are multiplied out.
+MAX_FIELD_CELLS = 4096 * 4096
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+FLOAT32_MIN = -FLOAT32_MAX
+
+
+def camera_namespace(camera_name: str) -> str:
+    """Return the ROS namespace (one name token) of a calibration camera.
+
+    Rule: characters other than letters, digits and '_' become '_'; a name that does not start
+    with a letter gets the prefix 'cam' (Shelf/Campus cameras "0".."4" -> "cam0".."cam4").
+    Topics are then ``/<namespace>/part_fields``, ``/<namespace>/camera_info``, ...
+    """
+    name = str(camera_name).strip()
+    if not name:
+        raise ValueError('camera name must not be empty')
+    token = re.sub(r'[^A-Za-z0-9_]', '_', name)
+    if not token[0].isalpha():
+        token = 'cam' + token
+    if not _TOKEN.match(token):
+        raise ValueError(f'cannot map camera name {camera_name!r} to a ROS name')
+    return token
+
+
+def stamp_to_ns(stamp) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+# -- part fields ------------------------------------------------------------------------------
+
+def _decode(payload, encoding: int, count: int, what: str, signed: bool) -> np.ndarray:
+    raw = memoryview(payload).cast('B')
+    if encoding == PartFieldsMsg.ENCODING_FLOAT32:
+        if len(raw) != 4 * count:
+            raise ValueError(f'{what}: expected {4 * count} bytes (float32), got {len(raw)}')
+        values = np.frombuffer(raw, dtype='<f4').astype(np.float32)
+        if not np.isfinite(values).all():
+            raise ValueError(f'{what} contain NaN or inf')
+        return values
+    if encoding == PartFieldsMsg.ENCODING_UINT8:
+        if len(raw) != count:
+            raise ValueError(f'{what}: expected {count} bytes (uint8), got {len(raw)}')
+        q = np.frombuffer(raw, dtype=np.uint8).astype(np.float32)
+        return (q - 128.0) / 127.0 if signed else q / 255.0
+    raise ValueError(f'unknown encoding {encoding} (expected ENCODING_FLOAT32=0 or '
+                     f'ENCODING_UINT8=1)')
+
+
+def _limb_sources(limb_names: Sequence[str]):
+    """Per model limb: (index in the message, sign); a reversed 'b-a' limb flips the PAF."""
+    index = {name: i for i, name in enumerate(limb_names)}
+    sources = []
+    for name in LIMB_NAMES:
+        if name in index:
+            sources.append((index[name], 1.0))
+            continue
+        first, second = name.split('-')
+        reversed_name = f'{second}-{first}'
+        if reversed_name not in index:
+            raise ValueError(f'limb {name!r} missing from limb_names {list(limb_names)}')
+        sources.append((index[reversed_name], -1.0))
+    return sources
+
+
+def part_fields_from_msg(msg) -> PartFields:
+    """Decode and validate a mvbayes_msgs/PartFields into core PartFields (model order).
+
+    Joints and limbs are matched by name, so any order or a superset is accepted; a limb named
+    in reverse ('b-a') has its PAF negated. Raises ValueError with a clear message on any
+    inconsistency: sizes, names, encoding, NaN/inf.
+    """
+    stride = float(msg.stride)
+    if not (math.isfinite(stride) and stride > 0):
+        raise ValueError(f'stride must be finite and > 0, got {msg.stride}')
+    height, width = int(msg.height), int(msg.width)
+    if height <= 0 or width <= 0 or height * width > MAX_FIELD_CELLS:
+        raise ValueError(f'field size {height} x {width} is empty or too large')
+    if msg.image_width > 0 and msg.image_height > 0:
+        # Field size is ceil(image / stride); allow one cell of rounding either way.
+        for name, cells, pixels in (('height', height, msg.image_height),
+                                    ('width', width, msg.image_width)):
+            if abs(cells - pixels / stride) > 1.0:
+                raise ValueError(f'field {name} {cells} does not match image {name} {pixels} '
+                                 f'at stride {stride:g} (expected {math.ceil(pixels / stride)})')
+    joint_names = list(msg.joint_names)
+    limb_names = list(msg.limb_names)
+    if len(set(joint_names)) != len(joint_names) or len(set(limb_names)) != len(limb_names):
+        raise ValueError('joint_names and limb_names must not repeat')
+    missing = [j for j in JOINT_NAMES if j not in joint_names]
+    if missing:
+        raise ValueError(f'joints {missing} missing from joint_names {joint_names}')
+    limb_sources = _limb_sources(limb_names)
+    cells = height * width
+    conf = _decode(msg.confidence, msg.encoding, len(joint_names) * cells, 'confidence maps',
+                   signed=False).reshape(len(joint_names), height, width)
+    pafs = _decode(msg.pafs, msg.encoding, len(limb_names) * 2 * cells, 'PAFs',
+                   signed=True).reshape(len(limb_names), 2, height, width)
+    conf = conf[[joint_names.index(j) for j in JOINT_NAMES]]
+    paf_index = [i for i, _ in limb_sources]
+    paf_sign = np.array([s for _, s in limb_sources], np.float32)[:, None, None, None]
+    paf = pafs[paf_index] * paf_sign
+    # Confidences are probabilities: a slightly negative float from a network would break the
+    # likelihood's square roots downstream, so clip rather than reject.
+    fields = PartFields(np.clip(conf, 0.0, 1.0), np.ascontiguousarray(paf, np.float32), stride)
+    fields.validate()
+    return fields
+
+
+def part_fields_to_msg(fields: PartFields, image_size, header=None,
+                       encoding: int = PartFieldsMsg.ENCODING_FLOAT32) -> PartFieldsMsg:
+    """Encode core PartFields as a mvbayes_msgs/PartFields; image_size is (width, height)."""
+    fields.validate()
+    msg = PartFieldsMsg()
+    if header is not None:
+        msg.header = header
+    msg.image_width, msg.image_height = (int(v) for v in image_size)
+    msg.stride = float(fields.stride)
+    msg.height, msg.width = (int(v) for v in fields.conf.shape[1:])
+    msg.joint_names = list(JOINT_NAMES)
+    msg.limb_names = list(LIMB_NAMES)
+    msg.encoding = int(encoding)
+    if encoding == PartFieldsMsg.ENCODING_FLOAT32:
+        msg.confidence = np.ascontiguousarray(fields.conf, '<f4').tobytes()
+        msg.pafs = np.ascontiguousarray(fields.paf, '<f4').tobytes()
+    elif encoding == PartFieldsMsg.ENCODING_UINT8:
+        conf_q = np.clip(np.rint(fields.conf * 255.0), 0, 255)
+        # q = 0 would decode below -1; the symmetric range is 1..255.
+        paf_q = np.clip(np.rint(fields.paf * 127.0 + 128.0), 1, 255)
+        msg.confidence = conf_q.astype(np.uint8).tobytes()
+        msg.pafs = paf_q.astype(np.uint8).tobytes()
+    else:
+        raise ValueError(f'unknown encoding {encoding}')
+    return msg
+
+
+# -- camera_info ------------------------------------------------------------------------------
+
+def check_camera_info(msg, camera, rel_tol: float = 0.01,
+                      abs_tol_px: float = 2.0) -> Optional[str]:
+    """Check a sensor_msgs/CameraInfo against a calibrated core Camera.
+
+    Raises ValueError when the message is unusable (zero or non-finite K); returns a warning
+    string when its intrinsics or image size disagree with the calibration, None when they
+    agree. Focal lengths are compared relatively (rel_tol), the principal point in pixels
+    (abs_tol_px); a camera_info of a resized image is reported as a size mismatch.
+    """
+    k = np.asarray(msg.k, float)
+    if k.size != 9 or not np.isfinite(k).all():
+        raise ValueError('camera_info K is not 9 finite values')
+    k = k.reshape(3, 3)
+    if k[0, 0] <= 0 or k[1, 1] <= 0 or abs(np.linalg.det(k)) < 1e-9:
+        raise ValueError(f'camera_info K is zero or singular (fx={k[0, 0]:g}, fy={k[1, 1]:g})')
+    problems = []
+    size = (int(msg.width), int(msg.height))
+    if all(size) and size != (camera.width, camera.height):
+        problems.append(f'image size {msg.width}x{msg.height} != calibration '
+                        f'{camera.width}x{camera.height}')
+    expected = camera.K
+    for label, (r, c) in (('fx', (0, 0)), ('fy', (1, 1))):
+        if abs(k[r, c] - expected[r, c]) > rel_tol * abs(expected[r, c]):
+            problems.append(f'{label} {k[r, c]:.2f} != {expected[r, c]:.2f}')
+    for label, (r, c) in (('cx', (0, 2)), ('cy', (1, 2))):
+        if abs(k[r, c] - expected[r, c]) > abs_tol_px:
+            problems.append(f'{label} {k[r, c]:.2f} != {expected[r, c]:.2f}')
+    if not problems:
+        return None
+    return (f'camera_info of camera {camera.name} disagrees with the calibration file: '
+            + '; '.join(problems) + ' (the calibration file is used)')
+
+
+# -- tracker output ---------------------------------------------------------------------------
+
+def _state_code(estimate) -> int:
+    state = str(estimate.state).lower()
+    if state == 'tentative':
+        return TrackedSkeleton.TENTATIVE
+    if state == 'lost' or int(estimate.frames_unobserved) > 0:
+        return TrackedSkeleton.LOST
+    return TrackedSkeleton.CONFIRMED
+
+
+def tracked_skeleton_msg(estimate, confidence_threshold: float) -> TrackedSkeleton:
+    """Convert one core TrackEstimate into a TrackedSkeleton (joints in model order)."""
+    joints = np.asarray(estimate.joints, float).reshape(NUM_JOINTS, 3)
+    std = np.asarray(estimate.std, float).reshape(NUM_JOINTS)
+    confidence = np.asarray(estimate.confidence, float).reshape(NUM_JOINTS)
+    valid = (confidence > confidence_threshold) & np.isfinite(joints).all(axis=1)
+    skeleton = TrackedSkeleton()
+    skeleton.track_id = int(estimate.track_id)
+    skeleton.state = _state_code(estimate)
+    skeleton.age = max(0, int(estimate.age))
+    skeleton.frames_unobserved = max(0, int(estimate.frames_unobserved))
+    # float32 field: keep the score finite and in range (a dying track may reach -inf).
+    skeleton.score = float(np.clip(np.nan_to_num(float(estimate.score), nan=FLOAT32_MIN),
+                                   FLOAT32_MIN, FLOAT32_MAX))
+    skeleton.joints = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in joints]
+    skeleton.position_std = [float(v) for v in std]
+    skeleton.joint_confidence = [float(v) for v in np.clip(np.nan_to_num(confidence), 0, 1)]
+    skeleton.joint_valid = [bool(v) for v in valid]
+    return skeleton
+
+
+def skeleton_array_msg(estimates: Iterable, header,
+                       confidence_threshold: float) -> TrackedSkeletonArray:
+    """Convert the tracker's estimates of one frame into a TrackedSkeletonArray."""
+    msg = TrackedSkeletonArray()
+    msg.header = header
+    msg.joint_names = list(JOINT_NAMES)
+    msg.skeletons = [tracked_skeleton_msg(e, confidence_threshold) for e in estimates]
+    return msg
