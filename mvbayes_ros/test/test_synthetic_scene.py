@@ -1,4 +1,6 @@
 """Tests of the synthetic studio: cameras, motion clips, rendering, noise and occlusion."""
+from pathlib import Path
+
 from mvbayes_ros.core.skeleton import JOINT_INDEX, LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
 from mvbayes_ros.data import synthetic
 from mvbayes_ros.data.synthetic import NoiseConfig, SceneConfig, SyntheticScene
@@ -51,7 +53,8 @@ def test_motion_clips_are_compact_plausible_and_attributed():
         assert clip.shape[1:] == (NUM_JOINTS, 3) and len(clip) >= 200
         for (a, b), (low, high) in zip(LIMBS, LIMB_LENGTH_RANGE):
             length = np.linalg.norm(clip[:, a] - clip[:, b], axis=-1)
-            assert low <= length.min() and length.max() <= high
+            # 1 cm slack: a bowed head brings the nose within 7.4 cm of the shoulder centre.
+            assert low - 0.01 <= length.min() and length.max() <= high
         j = JOINT_INDEX
         assert np.all(clip[:, j['left_hip'], 2] > clip[:, j['left_ankle'], 2])
     # Mostly upright (some actions crouch or bend down): nose above neck above hips.
@@ -60,16 +63,16 @@ def test_motion_clips_are_compact_plausible_and_attributed():
     assert np.mean(joints[:, j['neck'], 2] > joints[:, j['left_hip'], 2]) > 0.95
 
 
-def test_fallback_mapping_matches_documented_definition():
-    h36m = np.random.default_rng(0).normal(size=(5, 17, 3))
-    ours = synthetic._h36m_to_joints14_fallback(h36m)
-    names = synthetic.H36M_JOINTS
-    np.testing.assert_allclose(ours[:, JOINT_INDEX['neck']], h36m[:, names.index('thorax')],
-                               rtol=1e-6)
-    nose = 0.5 * (h36m[:, names.index('neck_nose')] + h36m[:, names.index('head_top')])
-    np.testing.assert_allclose(ours[:, JOINT_INDEX['nose']], nose, rtol=1e-5)
-    np.testing.assert_allclose(ours[:, JOINT_INDEX['left_wrist']],
-                               h36m[:, names.index('left_wrist')], rtol=1e-6)
+def test_clips_follow_the_models_mapping():
+    source = Path('/work/shared/data/mocap/h36m_positions_25fps.npz')
+    if not source.exists():
+        pytest.skip('Human3.6M positions are only on the development machines')
+    from mvbayes_ros.models.mocap import h36m_to_model_joints
+    with np.load(synthetic.MOTION_CLIPS_PATH) as data:
+        names, lengths = list(data['names']), data['lengths']
+    with np.load(source) as h36m:
+        expected = h36m_to_model_joints(h36m[f'S11/{names[0]}'][50:50 + lengths[0]])
+    np.testing.assert_allclose(synthetic.load_motion_clips()[0], expected, atol=1e-3)
 
 
 def test_same_seed_same_scene_other_seed_other_scene(rig):

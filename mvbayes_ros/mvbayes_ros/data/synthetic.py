@@ -28,10 +28,6 @@ MOTION_CLIPS_NOTICE = ('Motion clips from Human3.6M (Ionescu, Papava, Olaru and 
                        'TPAMI 2014), subject S11, 25 fps, mapped to the 14-joint model of '
                        'mvbayes_ros. Human3.6M is released for research use only.')
 
-# Human3.6M 17-joint order of ../shared/data/mocap/h36m_positions_25fps.npz.
-H36M_JOINTS = ('pelvis', 'right_hip', 'right_knee', 'right_ankle', 'left_hip', 'left_knee',
-               'left_ankle', 'spine', 'thorax', 'neck_nose', 'head_top', 'left_shoulder',
-               'left_elbow', 'left_wrist', 'right_shoulder', 'right_elbow', 'right_wrist')
 # Everyday actions of S11 (no sitting: there are no chairs in the studio), cut to a fixed length.
 DEFAULT_CLIP_ACTIONS = ('walking_1', 'walking_2', 'walkingtogether_1', 'walkingdog_1',
                         'directions_1', 'discussion_1', 'greeting_1', 'phoning_1', 'posing_1',
@@ -62,25 +58,11 @@ BODY_CAPSULES = (
 def h36m_to_joints14(h36m: np.ndarray) -> np.ndarray:
     """Map Human3.6M 17-joint positions (..., 17, 3) to the 14-joint model (..., 14, 3).
 
-    Limbs map directly; neck := thorax (the base of the neck); nose := halfway from
-    neck_nose to head_top (H36M's neck_nose lies between the neck and the nose).
+    The mapping is the one the learned models are trained with (`models.mocap`): limbs map
+    directly, neck := shoulder midpoint, nose := H36M neck_nose.
     """
-    try:  # the models package owns the canonical mapping; use it when it is there
-        from ..models import mocap
-        mapping = getattr(mocap, 'h36m_to_joints14', None) or getattr(mocap, 'h36m_to_14', None)
-        if mapping is not None:
-            return np.asarray(mapping(h36m), np.float32)
-    except ImportError:
-        pass
-    return _h36m_to_joints14_fallback(h36m)
-
-
-def _h36m_to_joints14_fallback(h36m: np.ndarray) -> np.ndarray:
-    h = {name: h36m[..., i, :] for i, name in enumerate(H36M_JOINTS)}
-    joints = {name: h[name] for name in JOINT_NAMES if name in h}
-    joints['neck'] = h['thorax']
-    joints['nose'] = h['neck_nose'] + 0.5 * (h['head_top'] - h['neck_nose'])
-    return np.stack([joints[name] for name in JOINT_NAMES], axis=-2).astype(np.float32)
+    from ..models.mocap import h36m_to_model_joints  # imported here: it pulls in torch
+    return h36m_to_model_joints(h36m)
 
 
 def build_motion_clips(h36m_path, out_path=MOTION_CLIPS_PATH, subject: str = 'S11',
