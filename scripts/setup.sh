@@ -29,8 +29,14 @@ PY="$VENV/bin/python"
 requirements_hash="$( (sha256sum requirements.txt; "$PY" --version) | sha256sum | cut -d' ' -f1)"
 if [ "${MVBAYES_FORCE_SETUP:-0}" = 1 ] || [ "$(cat "$PIP_STAMP" 2>/dev/null)" != "$requirements_hash" ]; then
     log "installing requirements.txt into .venv (a fresh machine takes a few minutes)"
-    "$PY" -m pip install --quiet "pip<26"
-    "$PY" -m pip install --quiet -r requirements.txt
+    # This machine's pip configuration names file:// indexes that lack most projects; pip warns
+    # for each one it looks up. Drop that noise, keep everything else (and pip's exit status).
+    pip_quietly() {
+        "$PY" -m pip install --quiet "$@" 2>&1 \
+            | { grep -v "is ignored: it is neither a file nor a directory" || true; }
+    }
+    pip_quietly "pip<26"
+    pip_quietly -r requirements.txt
     # A later `pip install` of something else (torch does this) may lift setuptools past
     # what colcon-core accepts; check rather than trust the resolver.
     "$PY" - <<'PYEOF'
@@ -89,10 +95,15 @@ export AMENT_PREFIX_PATH="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 export PATH="$VENV/bin:$PATH"
 # Inputs of the build (sources of the Python package are symlinked, so they are not inputs;
 # new config files and entry points are).
+build_inputs=()
+for path in mvbayes_msgs mvbayes_ros/package.xml mvbayes_ros/setup.py mvbayes_ros/setup.cfg \
+        mvbayes_ros/resource mvbayes_ros/config; do
+    # config/ may not exist yet in a checkout: git keeps no empty directories.
+    if [ -e "$path" ]; then build_inputs+=("$path"); fi
+done
 build_hash="$( (echo "$requirements_hash"
-    find mvbayes_msgs mvbayes_ros/package.xml mvbayes_ros/setup.py mvbayes_ros/setup.cfg \
-        mvbayes_ros/resource mvbayes_ros/config -type f -not -path '*/__pycache__/*' \
-        -print0 | sort -z | xargs -0 sha256sum) | sha256sum | cut -d' ' -f1)"
+    find "${build_inputs[@]}" -type f -not -path '*/__pycache__/*' -print0 \
+        | sort -z | xargs -0 sha256sum) | sha256sum | cut -d' ' -f1)"
 if [ "${MVBAYES_FORCE_SETUP:-0}" != 1 ] && [ -f install/setup.bash ] \
         && [ "$(cat "$BUILD_STAMP" 2>/dev/null)" = "$build_hash" ]; then
     log "packages unchanged, colcon build skipped"

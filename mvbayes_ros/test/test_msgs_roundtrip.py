@@ -7,17 +7,12 @@ test compares it field by field with the reference messages.
 from pathlib import Path
 import subprocess
 import sys
+import time
 
+import msgs_roundtrip_peer as peer
+from mvbayes_msgs.msg import PartFields, TrackedSkeleton, TrackedSkeletonArray
 import pytest
-
-mvbayes_msgs = pytest.importorskip(
-    'mvbayes_msgs.msg', reason='mvbayes_msgs is not built or not sourced '
-    '(bash scripts/setup.sh && source scripts/env.sh)')
-
-from mvbayes_msgs.msg import PartFields, TrackedSkeletonArray  # noqa: E402
-from rclpy.serialization import deserialize_message  # noqa: E402
-
-import msgs_roundtrip_peer as peer  # noqa: E402, I100
+from rclpy.serialization import deserialize_message
 
 PEER = str(Path(__file__).resolve().parent / 'msgs_roundtrip_peer.py')
 RECEIVE_TIMEOUT_S = 45.0
@@ -31,16 +26,21 @@ def received(tmp_path_factory):
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     publisher = subprocess.Popen([sys.executable, PEER, 'publish'],
                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    deadline = time.monotonic() + RECEIVE_TIMEOUT_S
     try:
-        receiver_output, _ = receiver.communicate(timeout=RECEIVE_TIMEOUT_S)
-    except subprocess.TimeoutExpired:
-        receiver.kill()
-        receiver_output, _ = receiver.communicate()
+        # Stop early when the publisher dies (e.g. an import error) instead of waiting it out.
+        while receiver.poll() is None and publisher.poll() is None \
+                and time.monotonic() < deadline:
+            time.sleep(0.1)
     finally:
+        if receiver.poll() is None:
+            receiver.kill()
         publisher.kill()
+        receiver_output, _ = receiver.communicate()
         publisher_output, _ = publisher.communicate()
     assert receiver.returncode == 0, (
-        f'receiver got nothing within its deadline (rc {receiver.returncode})\n'
+        f'receiver did not get both messages (rc {receiver.returncode}, publisher rc '
+        f'{publisher.returncode})\n'
         f'receiver:\n{receiver_output[-2000:]}\npublisher:\n{publisher_output[-2000:]}')
     return (
         deserialize_message((output_dir / 'skeletons.cdr').read_bytes(), TrackedSkeletonArray),
@@ -82,7 +82,6 @@ def test_part_fields_roundtrip(received):
 
 def test_message_constants():
     """The documented constants have their documented values."""
-    from mvbayes_msgs.msg import TrackedSkeleton
     assert (TrackedSkeleton.TENTATIVE, TrackedSkeleton.CONFIRMED, TrackedSkeleton.LOST) == (
         0, 1, 2)
     assert (PartFields.ENCODING_FLOAT32, PartFields.ENCODING_UINT8) == (0, 1)
