@@ -1,0 +1,299 @@
+"""The tracker node's ROS parameters: one table, declared with descriptors and validated.
+
+The tracking hyper-parameters are generated from the fields of ``core.tracker.TrackerConfig``
+(their names, types, defaults and docstrings) under the prefix ``tracker.``; only their numeric
+ranges live here, in ``TRACKER_RANGES``, and a test checks that every numeric field has one, so
+the node can never drift from the core.
+"""
+from dataclasses import dataclass, fields
+import re
+import typing
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import ParameterType
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.parameter import Parameter
+
+from .conversions import camera_namespace
+from ..core.tracker import TrackerConfig
+
+TRACKER_PREFIX = 'tracker.'
+_ROS_TOKEN = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
+_DEVICE = re.compile(r'^(cpu|cuda(:\d+)?|mps)$')
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One declared parameter."""
+
+    name: str
+    ros_type: int              # rcl_interfaces ParameterType.PARAMETER_*
+    default: Any               # None: no default (required, or 'unset' for optional arrays)
+    description: str
+    value_range: Optional[Tuple[float, float]] = None
+    choices: Optional[Tuple[str, ...]] = None
+    required: bool = False
+
+    def descriptor(self) -> ParameterDescriptor:
+        """Build the descriptor: type, description, range and read-only flag."""
+        text = self.description
+        if self.choices:
+            text += f" One of: {', '.join(self.choices)}."
+        descriptor = ParameterDescriptor(name=self.name, type=self.ros_type, description=text,
+                                         read_only=True)
+        if self.value_range is not None:
+            low, high = self.value_range
+            if self.ros_type == ParameterType.PARAMETER_INTEGER:
+                descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high),
+                                                         step=1)]
+            else:
+                descriptor.floating_point_range = [FloatingPointRange(
+                    from_value=float(low), to_value=float(high), step=0.0)]
+        if self.choices:
+            descriptor.additional_constraints = f"one of {', '.join(self.choices)}"
+        return descriptor
+
+
+P = ParameterType
+NODE_PARAMETERS: Tuple[ParameterSpec, ...] = (
+    ParameterSpec('cameras', P.PARAMETER_STRING_ARRAY, None,
+                  'Camera names as in the calibration file, in tracking order.', required=True),
+    ParameterSpec('camera_namespaces', P.PARAMETER_STRING_ARRAY, None,
+                  'Topic namespace per camera (same length as cameras); unset: derived from '
+                  'the camera name by conversions.camera_namespace ("0" -> "cam0"). Inputs '
+                  'are <namespace>/part_fields and <namespace>/camera_info.'),
+    ParameterSpec('input_mode', P.PARAMETER_STRING, 'part_fields',
+                  'Per-camera input: precomputed part fields or images through a 2D network.',
+                  choices=('part_fields', 'images')),
+    ParameterSpec('world_frame', P.PARAMETER_STRING, 'world',
+                  'frame_id of the published skeletons and markers (calibration world frame).'),
+    ParameterSpec('calibration_file', P.PARAMETER_STRING, '',
+                  'Calibration json (Shelf/4D-Association or VoxelPose layout) with the '
+                  'extrinsics and intrinsics of every camera.', required=True),
+    ParameterSpec('calibration_image_size', P.PARAMETER_INTEGER_ARRAY, None,
+                  '[width, height] for calibration layouts without image size (VoxelPose).'),
+    ParameterSpec('sync_slop', P.PARAMETER_DOUBLE, 0.01,
+                  'Largest header stamp difference (s) between cameras of one frame.',
+                  value_range=(0.0, 1.0)),
+    ParameterSpec('sync_queue_depth', P.PARAMETER_INTEGER, 10,
+                  'Messages queued per camera while waiting for the others (oldest dropped).',
+                  value_range=(1, 1000)),
+    ParameterSpec('sync_max_delay', P.PARAMETER_DOUBLE, 0.1,
+                  'Longest wait (s) for missing cameras before tracking with those present.',
+                  value_range=(0.0, 10.0)),
+    ParameterSpec('sync_camera_timeout', P.PARAMETER_DOUBLE, 1.0,
+                  'A camera silent this long (s) is considered dead and not waited for.',
+                  value_range=(0.01, 3600.0)),
+    ParameterSpec('sync_jump_threshold', P.PARAMETER_DOUBLE, 1.0,
+                  'A stamp this much (s) older than the previous one is a time jump (bag '
+                  'loop): the synchroniser and the tracks are reset.',
+                  value_range=(0.01, 3600.0)),
+    ParameterSpec('sync_assume_ordered', P.PARAMETER_BOOL, True,
+                  'Each camera delivers in stamp order: do not wait for a camera that already '
+                  'sent a later frame. Set false when producers deliver out of order.'),
+    ParameterSpec('qos_reliability', P.PARAMETER_STRING, 'best_effort',
+                  'Reliability of the camera input subscriptions (best_effort = sensor-data '
+                  'QoS, which also matches reliable publishers).',
+                  choices=('best_effort', 'reliable')),
+    ParameterSpec('qos_depth', P.PARAMETER_INTEGER, 5,
+                  'History depth of the camera input subscriptions.', value_range=(1, 1000)),
+    ParameterSpec('confidence_threshold', P.PARAMETER_DOUBLE, 0.1,
+                  'A joint is published as valid (and drawn) when its confidence exceeds this.',
+                  value_range=(0.0, 1.0)),
+    ParameterSpec('motion_model_path', P.PARAMETER_STRING, '',
+                  'Weights of the motion GRU; empty: the packaged weights or the fallback.'),
+    ParameterSpec('generator_model_path', P.PARAMETER_STRING, '',
+                  'Weights of the pose generator g; empty: packaged weights or the fallback.'),
+    ParameterSpec('subtractor_model_path', P.PARAMETER_STRING, '',
+                  'Weights of the confidence-subtraction network; empty: packaged weights or '
+                  'the analytic fallback.'),
+    ParameterSpec('part_network_model_path', P.PARAMETER_STRING, '',
+                  '2D part-field network (input_mode images).'),
+    ParameterSpec('torch_device', P.PARAMETER_STRING, 'cpu',
+                  'Torch device of the tracker: cpu, cuda or cuda:<index>.'),
+    ParameterSpec('torch_threads', P.PARAMETER_INTEGER, 0,
+                  'Torch intra-op threads; 0 keeps the torch default.', value_range=(0, 256)),
+    ParameterSpec('seed', P.PARAMETER_INTEGER, 0,
+                  'Random seed of the tracker: a fixed seed reproduces a run.',
+                  value_range=(0, 2 ** 31 - 1)),
+    ParameterSpec('publish_markers', P.PARAMETER_BOOL, True,
+                  'Publish visualization_msgs/MarkerArray on /mvbayes/markers.'),
+    ParameterSpec('marker_lifetime', P.PARAMETER_DOUBLE, 1.0,
+                  'Seconds RViz keeps a marker that is not refreshed (0: forever).',
+                  value_range=(0.0, 3600.0)),
+    ParameterSpec('marker_labels', P.PARAMETER_BOOL, True,
+                  'Draw the track ID above each person.'),
+    ParameterSpec('diagnostics_period', P.PARAMETER_DOUBLE, 1.0,
+                  'Seconds between /diagnostics messages.', value_range=(0.1, 60.0)),
+    ParameterSpec('warning_throttle_period', P.PARAMETER_DOUBLE, 5.0,
+                  'Seconds between repeated warnings about the same input problem.',
+                  value_range=(0.1, 3600.0)),
+)
+
+# Ranges of the numeric TrackerConfig fields (the core's own checks are stricter where needed).
+TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
+    'num_samples': (1, 20000),
+    'paf_samples': (1, 100),
+    'eps': (1e-6, 10.0),
+    'refine_samples': (1, 1000),
+    'joint_std': (1e-4, 1.0),
+    'peak_threshold': (0.0, 1.0),
+    'epipolar_threshold_px': (0.1, 1000.0),
+    'reprojection_threshold_px': (0.1, 1000.0),
+    'cluster_distance': (1e-3, 2.0),
+    'paf_threshold': (0.0, 1.0),
+    'min_joints': (1, 14),
+    'pose_distance_threshold': (0.0, 5.0),
+    'trigger_threshold': (-100.0, 100.0),
+    'kill_threshold': (-100.0, 100.0),
+    'frames_kept': (1, 100000),
+    'confirm_frames': (0, 100000),
+    'merge_distance': (0.0, 5.0),
+    'max_new_tracks': (1, 1000),
+    'subtraction_radius_px': (0.0, 1000.0),
+}
+
+_SCALAR_TYPES = {bool: P.PARAMETER_BOOL, int: P.PARAMETER_INTEGER,
+                 float: P.PARAMETER_DOUBLE, str: P.PARAMETER_STRING}
+_ARRAY_TYPES = {bool: P.PARAMETER_BOOL_ARRAY, int: P.PARAMETER_INTEGER_ARRAY,
+                float: P.PARAMETER_DOUBLE_ARRAY, str: P.PARAMETER_STRING_ARRAY}
+
+
+def _ros_type(annotation) -> Tuple[int, bool]:
+    """Map a TrackerConfig annotation to (ParameterType, optional)."""
+    args = typing.get_args(annotation)
+    optional = typing.get_origin(annotation) is typing.Union and type(None) in args
+    if optional:
+        (annotation,) = [a for a in args if a is not type(None)]
+    if annotation in _SCALAR_TYPES:
+        return _SCALAR_TYPES[annotation], optional
+    origin = typing.get_origin(annotation)
+    if origin in (tuple, list, Sequence):
+        item_types = {a for a in typing.get_args(annotation) if a is not Ellipsis}
+        if len(item_types) == 1 and next(iter(item_types)) in _ARRAY_TYPES:
+            return _ARRAY_TYPES[next(iter(item_types))], optional
+    raise TypeError(f'TrackerConfig annotation {annotation} has no ROS parameter type')
+
+
+def tracker_parameter_specs() -> List[ParameterSpec]:
+    """Return the specs of every TrackerConfig field, named tracker.<field>."""
+    hints = typing.get_type_hints(TrackerConfig)
+    docs = TrackerConfig.field_docs()
+    specs = []
+    for item in fields(TrackerConfig):
+        ros_type, optional = _ros_type(hints[item.name])
+        default = docs[item.name][0]
+        if isinstance(default, tuple):
+            default = list(default)
+        if ros_type == P.PARAMETER_DOUBLE:
+            default = float(default)
+        description = ' '.join(docs[item.name][1].split()) or f'TrackerConfig.{item.name}'
+        if optional:
+            description += ' Unset: none.'
+        specs.append(ParameterSpec(TRACKER_PREFIX + item.name, ros_type, default, description,
+                                   value_range=TRACKER_RANGES.get(item.name)))
+    return specs
+
+
+def all_parameter_specs() -> List[ParameterSpec]:
+    """Every parameter of the tracker node."""
+    return list(NODE_PARAMETERS) + tracker_parameter_specs()
+
+
+def _read(node, spec: ParameterSpec):
+    try:
+        value = node.get_parameter(spec.name).value
+    except ParameterUninitializedException:
+        return None
+    if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
+        value = list(value.tolist() if hasattr(value, 'tolist') else value)
+    return value
+
+
+def declare_parameters(node) -> Dict[str, Any]:
+    """Declare every parameter on node and return name -> validated value.
+
+    Out-of-range or wrongly typed overrides make rclpy raise at declaration; the other
+    inconsistencies raise ValueError with a message naming the parameter.
+    """
+    specs = all_parameter_specs()
+    for spec in specs:
+        default = spec.default if spec.default is not None else Parameter.Type(spec.ros_type)
+        node.declare_parameter(spec.name, default, spec.descriptor())
+    values = {spec.name: _read(node, spec) for spec in specs}
+    validate(values)
+    return values
+
+
+def validate(values: Dict[str, Any]):
+    """Raise ValueError for values that the descriptors cannot express."""
+    for spec in all_parameter_specs():
+        value = values.get(spec.name)
+        if spec.required and value in (None, '', []):
+            raise ValueError(f'parameter {spec.name} is required: {spec.description}')
+        if spec.choices and value not in spec.choices:
+            raise ValueError(f'parameter {spec.name} must be one of {spec.choices}, got {value!r}')
+    cameras = [str(c) for c in values['cameras']]
+    if len(set(cameras)) != len(cameras):
+        raise ValueError(f'parameter cameras has repeated names: {cameras}')
+    namespaces = camera_namespaces(values)
+    if len(set(namespaces)) != len(namespaces):
+        raise ValueError(f'camera namespaces must be distinct, got {namespaces}')
+    for namespace in namespaces:
+        if not all(_ROS_TOKEN.match(part) for part in namespace.strip('/').split('/')):
+            raise ValueError(f'camera namespace {namespace!r} is not a valid ROS namespace')
+    if not _ROS_TOKEN.match(values['world_frame'].replace('/', '_').lstrip('_') or '-'):
+        raise ValueError(f'parameter world_frame {values["world_frame"]!r} is not a frame id')
+    size = values.get('calibration_image_size')
+    if size not in (None, []) and (len(size) != 2 or min(size) <= 0):
+        raise ValueError(f'parameter calibration_image_size must be [width, height], got {size}')
+    if not _DEVICE.match(values['torch_device']):
+        raise ValueError(f'parameter torch_device must be cpu, cuda or cuda:<index>, got '
+                         f'{values["torch_device"]!r}')
+    try:
+        tracker_config(values)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f'tracker parameters: {err}') from err
+
+
+def camera_namespaces(values: Dict[str, Any]) -> List[str]:
+    """Topic namespace per camera, from camera_namespaces or the naming rule."""
+    cameras = [str(c) for c in values['cameras']]
+    given = values.get('camera_namespaces')
+    if not given:
+        return [camera_namespace(c) for c in cameras]
+    if len(given) != len(cameras):
+        raise ValueError(f'parameter camera_namespaces has {len(given)} entries for '
+                         f'{len(cameras)} cameras')
+    return [str(n).rstrip('/') for n in given]
+
+
+def tracker_config(values: Dict[str, Any]) -> TrackerConfig:
+    """Build the TrackerConfig from the tracker.* values (unset optional arrays: None)."""
+    hints = typing.get_type_hints(TrackerConfig)
+    kwargs = {}
+    for item in fields(TrackerConfig):
+        value = values.get(TRACKER_PREFIX + item.name)
+        if isinstance(value, list):
+            value = tuple(value) if value else None
+            if value is not None and typing.get_origin(hints[item.name]) is typing.Union:
+                # Fixed-length tuples (e.g. world_bounds) must have their length.
+                (inner,) = [a for a in typing.get_args(hints[item.name])
+                            if a is not type(None)]
+                length = len(typing.get_args(inner))
+                if Ellipsis not in typing.get_args(inner) and len(value) != length:
+                    raise ValueError(f'{item.name} needs {length} values, got {len(value)}')
+        kwargs[item.name] = value
+    return TrackerConfig(**kwargs)
+
+
+def build_params(values: Dict[str, Any]) -> Dict[str, Any]:
+    """Return the parameter dict handed to core.build.build_tracker.
+
+    Flat: every node parameter by its ROS name (tracker.* included) plus 'tracker_config',
+    the TrackerConfig built from them.
+    """
+    params = dict(values)
+    params['tracker_config'] = tracker_config(values)
+    return params

@@ -1,0 +1,134 @@
+"""Tests of the tracker node's parameter table (mvbayes_ros.ros.parameters)."""
+from dataclasses import fields
+import typing
+
+from mvbayes_ros.core.tracker import TrackerConfig
+from mvbayes_ros.ros import parameters as params
+import pytest
+from rcl_interfaces.msg import ParameterType
+import rclpy
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+REQUIRED = [Parameter('cameras', value=['0', '1']),
+            Parameter('calibration_file', value='/tmp/calibration.json')]
+
+
+@pytest.fixture
+def context():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    yield context
+    rclpy.shutdown(context=context)
+
+
+def make_node(context, overrides):
+    return Node('mvbayes_tracker_params_test', context=context,
+                parameter_overrides=overrides, automatically_declare_parameters_from_overrides=False)
+
+
+def test_every_tracker_field_is_a_parameter_with_range():
+    specs = {s.name: s for s in params.tracker_parameter_specs()}
+    hints = typing.get_type_hints(TrackerConfig)
+    for item in fields(TrackerConfig):
+        spec = specs[params.TRACKER_PREFIX + item.name]
+        assert spec.description and spec.description != f'TrackerConfig.{item.name}', item.name
+        if hints[item.name] in (int, float):
+            assert item.name in params.TRACKER_RANGES, f'no range for TrackerConfig.{item.name}'
+            low, high = params.TRACKER_RANGES[item.name]
+            assert low <= item.default <= high, item.name
+    assert set(params.TRACKER_RANGES) <= {f.name for f in fields(TrackerConfig)}
+
+
+def test_descriptors_have_types_ranges_and_descriptions():
+    for spec in params.all_parameter_specs():
+        descriptor = spec.descriptor()
+        assert descriptor.type == spec.ros_type != ParameterType.PARAMETER_NOT_SET
+        assert descriptor.description and descriptor.read_only
+        if spec.ros_type in (ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_DOUBLE):
+            assert spec.value_range is not None, spec.name
+            assert descriptor.integer_range or descriptor.floating_point_range
+
+
+def test_defaults_and_overrides(context):
+    overrides = REQUIRED + [Parameter('tracker.num_samples', value=120),
+                            Parameter('sync_slop', value=0.02),
+                            Parameter('tracker.world_bounds', value=[-3.0, -3.0, 0.0,
+                                                                     3.0, 3.0, 2.5])]
+    node = make_node(context, overrides)
+    try:
+        values = params.declare_parameters(node)
+        assert values['cameras'] == ['0', '1']
+        assert values['camera_namespaces'] is None
+        assert params.camera_namespaces(values) == ['cam0', 'cam1']
+        assert values['sync_slop'] == 0.02 and values['sync_queue_depth'] == 10
+        assert values['qos_reliability'] == 'best_effort'
+        config = params.tracker_config(values)
+        assert config.num_samples == 120
+        assert config.world_bounds == (-3.0, -3.0, 0.0, 3.0, 3.0, 2.5)
+        assert config.frames_kept == TrackerConfig().frames_kept
+        assert params.build_params(values)['tracker_config'] == config
+        descriptor = node.describe_parameter('tracker.num_samples')
+        assert descriptor.integer_range[0].to_value == 20000
+        # Read-only: run-time changes are refused, the node keeps its value.
+        result = node.set_parameters([Parameter('tracker.num_samples', value=50)])[0]
+        assert not result.successful
+        assert node.get_parameter('tracker.num_samples').value == 120
+    finally:
+        node.destroy_node()
+
+
+def test_unset_world_bounds_is_none(context):
+    node = make_node(context, REQUIRED)
+    try:
+        assert params.tracker_config(params.declare_parameters(node)).world_bounds is None
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize('override', [
+    Parameter('sync_slop', value=5.0),
+    Parameter('sync_queue_depth', value=0),
+    Parameter('tracker.num_samples', value=0),
+    Parameter('tracker.peak_threshold', value=1.5),
+    Parameter('torch_threads', value=-1),
+])
+def test_out_of_range_is_rejected(context, override):
+    node = make_node(context, REQUIRED + [override])
+    try:
+        with pytest.raises(InvalidParameterValueException):
+            params.declare_parameters(node)
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize('overrides, message', [
+    ([Parameter('calibration_file', value='/tmp/c.json')], 'cameras is required'),
+    ([Parameter('cameras', value=['0'])], 'calibration_file is required'),
+    (REQUIRED + [Parameter('input_mode', value='video')], 'input_mode must be one of'),
+    (REQUIRED + [Parameter('qos_reliability', value='maybe')], 'qos_reliability'),
+    (REQUIRED + [Parameter('camera_namespaces', value=['a'])], '1 entries for 2 cameras'),
+    (REQUIRED + [Parameter('camera_namespaces', value=['a', '1b'])], 'not a valid ROS'),
+    (REQUIRED + [Parameter('camera_namespaces', value=['a', 'a'])], 'distinct'),
+    ([Parameter('cameras', value=['0', '0']), REQUIRED[1]], 'repeated'),
+    (REQUIRED + [Parameter('torch_device', value='tpu')], 'torch_device'),
+    (REQUIRED + [Parameter('calibration_image_size', value=[640])], 'calibration_image_size'),
+    (REQUIRED + [Parameter('tracker.world_bounds', value=[1.0, 2.0])], 'world_bounds'),
+])
+def test_inconsistent_values_are_rejected(context, overrides, message):
+    node = make_node(context, overrides)
+    try:
+        with pytest.raises(ValueError, match=message):
+            params.declare_parameters(node)
+    finally:
+        node.destroy_node()
+
+
+def test_wrong_type_is_rejected(context):
+    node = make_node(context, REQUIRED + [Parameter('sync_slop', value='fast')])
+    try:
+        with pytest.raises(Exception, match='sync_slop'):
+            params.declare_parameters(node)
+    finally:
+        node.destroy_node()
