@@ -104,7 +104,9 @@ done
 build_hash="$( (echo "$requirements_hash"
     find "${build_inputs[@]}" -type f -not -path '*/__pycache__/*' -print0 \
         | sort -z | xargs -0 sha256sum) | sha256sum | cut -d' ' -f1)"
+# install/ links into build/ (symlink install): both must still be there to skip the build.
 if [ "${MVBAYES_FORCE_SETUP:-0}" != 1 ] && [ -f install/setup.bash ] \
+        && [ -e build/mvbayes_ros/mvbayes_ros ] \
         && [ "$(cat "$BUILD_STAMP" 2>/dev/null)" = "$build_hash" ]; then
     log "packages unchanged, colcon build skipped"
 else
