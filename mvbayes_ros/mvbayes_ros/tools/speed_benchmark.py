@@ -1,0 +1,210 @@
+"""Per-frame cost of the tracker versus the number of people and cameras.
+
+For every (people, cameras) setting a synthetic studio scene (ring of cameras, 1032 x 776 images,
+part fields at stride 8, detector-like noise) is rendered beforehand, then the tracker built at
+its default settings steps through it; the first frames, in which everybody is initialised, are
+a warm-up and not timed. Printed: the median per-frame time of predict + update + initialise,
+split by stage (`tracker.last_stage_ms`), the number of tracks alive, the machine's core count
+and, per camera count, the least-squares per-additional-person slope and how linear it stays.
+
+    speed_benchmark [--quick] [--json PATH] [--people 1 2 4] [--cameras 5] [--param key=value]
+"""
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+import torch
+
+from ..data.synthetic import make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene
+
+PEOPLE = (1, 2, 4, 8, 16)
+CAMERAS = (3, 5, 8)
+QUICK_PEOPLE = (1, 4)
+QUICK_CAMERAS = (5,)
+IMAGE_SIZE = (1032, 776)  # Shelf
+STRIDE = 8
+
+
+def make_tracker(rig, params: Optional[dict] = None):
+    """Build the tracker the node uses, from a parameter dict (defaults when empty).
+
+    Falls back to the non-learned models when `core.build` is not available.
+    """
+    try:
+        from ..core.build import build_tracker
+    except ImportError:
+        from ..core.generation import GaussianPoseGenerator
+        from ..core.motion import GaussianMotion
+        from ..core.subtraction import AnalyticSubtractor
+        from ..core.tracker import Tracker, TrackerConfig
+        config = TrackerConfig(**dict(params or {}))
+        return Tracker(rig, config, GaussianMotion(), GaussianPoseGenerator(),
+                       AnalyticSubtractor(config.subtraction_radius_px))
+    return build_tracker(rig, dict(params or {}))
+
+
+def studio_layout(num_people: int):
+    """Return (floor half-side m, camera ring radius m) with room for `num_people`."""
+    half_side = max(1.8, 0.65 * np.sqrt(num_people))  # about 1.7 m^2 of floor per person
+    return half_side, half_side + 2.7
+
+
+def make_scene(num_people: int, num_cameras: int, num_frames: int, seed: int = 0):
+    """Render the benchmark scene: people present throughout, realistic detector noise."""
+    half_side, radius = studio_layout(num_people)
+    rig = make_ring_rig(num_cameras, radius=radius, image_size=IMAGE_SIZE)
+    config = SceneConfig(num_people=num_people, num_frames=num_frames, stride=STRIDE,
+                         volume=((-half_side, half_side), (-half_side, half_side)),
+                         noise=NoiseConfig.realistic())
+    return rig, SyntheticScene(rig, config, seed=seed)
+
+
+def run_setting(num_people: int, num_cameras: int, frames: int = 30, warmup: int = 5,
+                params: Optional[dict] = None, seed: int = 0) -> dict:
+    """Time `frames` tracker steps after `warmup` untimed ones; return the JSON record."""
+    rig, scene = make_scene(num_people, num_cameras, warmup + frames, seed)
+    inputs = [f.fields for f in scene]  # render everything first: only the tracker is timed
+    tracker = make_tracker(rig, params)
+    totals: List[float] = []
+    stages: Dict[str, List[float]] = {}
+    tracks: List[int] = []
+    for index, fields in enumerate(inputs):
+        start = time.perf_counter()
+        estimates = tracker.step(fields)
+        elapsed = 1000.0 * (time.perf_counter() - start)
+        if index < warmup:
+            continue
+        totals.append(elapsed)
+        tracks.append(len(estimates))
+        for name, value in (getattr(tracker, 'last_stage_ms', None) or {}).items():
+            stages.setdefault(name, []).append(float(value))
+    config = getattr(tracker, 'config', None)
+    return {'people': num_people, 'cameras': num_cameras,
+            'samples': int(getattr(config, 'num_samples', 0)),
+            'median_ms': statistics.median(totals),
+            'stage_ms': {name: statistics.median(values) for name, values in stages.items()},
+            'p90_ms': float(np.percentile(totals, 90)), 'frames': len(totals),
+            'median_tracks': statistics.median(tracks)}
+
+
+def person_slope(records: Sequence[dict], num_cameras: int) -> Optional[dict]:
+    """Least-squares fit median_ms = a + b * people for one camera count.
+
+    Also reports the slopes of the lower and upper halves of the people range: a linear cost
+    has them close to each other.
+    """
+    rows = sorted((r['people'], r['median_ms']) for r in records if r['cameras'] == num_cameras)
+    if len(rows) < 2:
+        return None
+    people, ms = np.array(rows, float).T
+    slope, intercept = np.polyfit(people, ms, 1)
+    fitted = intercept + slope * people
+    spread = ((ms - ms.mean()) ** 2).sum()
+    r2 = 1.0 - ((ms - fitted) ** 2).sum() / spread if spread > 0 else 1.0
+    out = {'cameras': num_cameras, 'slope_ms_per_person': float(slope),
+           'intercept_ms': float(intercept), 'r2': float(r2)}
+    if len(rows) >= 4:
+        half = len(rows) // 2
+        out['slope_low'] = float(np.polyfit(people[:half + 1], ms[:half + 1], 1)[0])
+        out['slope_high'] = float(np.polyfit(people[half:], ms[half:], 1)[0])
+    return out
+
+
+def machine() -> dict:
+    """Describe the CPU budget the numbers were measured with."""
+    try:
+        usable = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        usable = os.cpu_count()
+    return {'cpu_count': os.cpu_count(), 'usable_cores': usable,
+            'torch_threads': torch.get_num_threads(), 'torch': torch.__version__,
+            'python': platform.python_version(), 'processor': platform.processor()}
+
+
+def format_table(records: Sequence[dict]) -> str:
+    """Return one line per setting: total and per-stage medians."""
+    stage_names = []
+    for record in records:
+        stage_names += [s for s in record['stage_ms'] if s not in stage_names]
+    head = f'{"people":>6}{"cams":>5}{"samples":>8}{"median":>9}{"p90":>8}{"tracks":>7}  ' + \
+        ''.join(f'{name:>11}' for name in stage_names)
+    lines = [head + '   (ms)']
+    for r in records:
+        stages = ''.join(f'{r["stage_ms"].get(name, float("nan")):>11.1f}'
+                         for name in stage_names)
+        lines.append(f'{r["people"]:>6}{r["cameras"]:>5}{r["samples"]:>8}{r["median_ms"]:>9.1f}'
+                     f'{r["p90_ms"]:>8.1f}{r["median_tracks"]:>7.1f}  {stages}')
+    return '\n'.join(lines)
+
+
+def _parse_params(pairs: Sequence[str]) -> dict:
+    params = {}
+    for pair in pairs:
+        key, sep, value = pair.partition('=')
+        if not sep:
+            raise SystemExit(f'--param expects key=value, got {pair!r}')
+        try:
+            params[key] = json.loads(value)
+        except json.JSONDecodeError:
+            params[key] = value  # a plain string, e.g. a path
+    return params
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run the benchmark grid and print (and optionally write) the results."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--quick', action='store_true',
+                        help=f'people {QUICK_PEOPLE}, cameras {QUICK_CAMERAS}, 10 frames')
+    parser.add_argument('--people', type=int, nargs='+', help=f'default {PEOPLE}')
+    parser.add_argument('--cameras', type=int, nargs='+', help=f'default {CAMERAS}')
+    parser.add_argument('--frames', type=int, help='timed frames per setting (default 30)')
+    parser.add_argument('--warmup', type=int, default=5, help='untimed first frames')
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--threads', type=int, help='torch intra-op threads')
+    parser.add_argument('--param', action='append', default=[], metavar='KEY=VALUE',
+                        help='tracker parameter override (JSON value), repeatable')
+    parser.add_argument('--json', metavar='PATH', help='write the records as a JSON list')
+    args = parser.parse_args(argv)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    people = args.people or (QUICK_PEOPLE if args.quick else PEOPLE)
+    cameras = args.cameras or (QUICK_CAMERAS if args.quick else CAMERAS)
+    frames = args.frames or (10 if args.quick else 30)
+    params = _parse_params(args.param)
+
+    info = machine()
+    print(f'machine: {info["cpu_count"]} cores ({info["usable_cores"]} usable), torch '
+          f'{info["torch"]} with {info["torch_threads"]} threads, python {info["python"]}')
+    print(f'images {IMAGE_SIZE[0]}x{IMAGE_SIZE[1]}, stride {STRIDE}, {frames} timed frames '
+          f'after {args.warmup} warm-up frames per setting')
+    records = []
+    for num_cameras in cameras:
+        for num_people in people:
+            record = run_setting(num_people, num_cameras, frames, args.warmup, params,
+                                 args.seed)
+            records.append(record)
+            print(f'  {num_people:>2} people, {num_cameras} cameras: '
+                  f'{record["median_ms"]:.1f} ms', flush=True)
+    print(format_table(records))
+    slopes = [s for s in (person_slope(records, c) for c in cameras) if s is not None]
+    for s in slopes:
+        halves = ''
+        if 'slope_low' in s:
+            halves = f'; lower half {s["slope_low"]:.2f}, upper half {s["slope_high"]:.2f}'
+        print(f'{s["cameras"]} cameras: {s["slope_ms_per_person"]:.2f} ms per additional person '
+              f'(intercept {s["intercept_ms"]:.1f} ms, r^2 {s["r2"]:.3f}{halves})')
+    if args.json:
+        with open(args.json, 'w') as out:
+            json.dump(records, out, indent=1)
+        print(f'wrote {args.json}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
