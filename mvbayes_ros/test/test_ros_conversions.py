@@ -220,3 +220,14 @@ def test_non_finite_joint_is_invalid():
                         'confirmed', 0.0)
     skeleton = conv.tracked_skeleton_msg(estimate, 0.1)
     assert skeleton.joint_valid[3] is False and skeleton.joint_valid[2] is True
+
+
+@pytest.mark.parametrize('changes, reason', [
+    ({'confidence': bytes(10)}, 'wrong_size'), ({'confidence': NAN_CONF}, 'nan_or_inf'),
+    ({'encoding': 7}, 'bad_encoding'), ({'stride': -1.0}, 'bad_stride'),
+    ({'joint_names': []}, 'bad_names'),
+])
+def test_rejections_carry_a_reason_for_counting(changes, reason):
+    with pytest.raises(conv.InvalidMessage) as error:
+        conv.part_fields_from_msg(corrupt(**changes))
+    assert error.value.reason == reason

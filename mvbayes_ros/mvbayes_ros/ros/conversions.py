@@ -23,6 +23,14 @@ FLOAT32_MAX = float(np.finfo(np.float32).max)
 FLOAT32_MIN = -FLOAT32_MAX
 
 
+class InvalidMessage(ValueError):
+    """A message that cannot be used; ``reason`` is a short key for counting."""
+
+    def __init__(self, reason: str, message: str):
+        super().__init__(message)
+        self.reason = reason
+
+
 def camera_namespace(camera_name: str) -> str:
     """Return the ROS namespace (one name token) of a calibration camera.
 
@@ -52,18 +60,21 @@ def _decode(payload, encoding: int, count: int, what: str, signed: bool) -> np.n
     raw = memoryview(payload).cast('B')
     if encoding == PartFieldsMsg.ENCODING_FLOAT32:
         if len(raw) != 4 * count:
-            raise ValueError(f'{what}: expected {4 * count} bytes (float32), got {len(raw)}')
+            raise InvalidMessage(
+                'wrong_size', f'{what}: expected {4 * count} bytes (float32), got {len(raw)}')
         values = np.frombuffer(raw, dtype='<f4').astype(np.float32)
         if not np.isfinite(values).all():
-            raise ValueError(f'{what} contain NaN or inf')
+            raise InvalidMessage('nan_or_inf', f'{what} contain NaN or inf')
         return values
     if encoding == PartFieldsMsg.ENCODING_UINT8:
         if len(raw) != count:
-            raise ValueError(f'{what}: expected {count} bytes (uint8), got {len(raw)}')
+            raise InvalidMessage(
+                'wrong_size', f'{what}: expected {count} bytes (uint8), got {len(raw)}')
         q = np.frombuffer(raw, dtype=np.uint8).astype(np.float32)
         return (q - 128.0) / 127.0 if signed else q / 255.0
-    raise ValueError(f'unknown encoding {encoding} (expected ENCODING_FLOAT32=0 or '
-                     f'ENCODING_UINT8=1)')
+    raise InvalidMessage(
+        'bad_encoding', f'unknown encoding {encoding} (expected ENCODING_FLOAT32=0 or '
+        f'ENCODING_UINT8=1)')
 
 
 def _limb_sources(limb_names: Sequence[str]):
@@ -77,7 +88,8 @@ def _limb_sources(limb_names: Sequence[str]):
         first, second = name.split('-')
         reversed_name = f'{second}-{first}'
         if reversed_name not in index:
-            raise ValueError(f'limb {name!r} missing from limb_names {list(limb_names)}')
+            raise InvalidMessage(
+                'bad_names', f'limb {name!r} missing from limb_names {list(limb_names)}')
         sources.append((index[reversed_name], -1.0))
     return sources
 
@@ -91,24 +103,26 @@ def part_fields_from_msg(msg) -> PartFields:
     """
     stride = float(msg.stride)
     if not (math.isfinite(stride) and stride > 0):
-        raise ValueError(f'stride must be finite and > 0, got {msg.stride}')
+        raise InvalidMessage('bad_stride', f'stride must be finite and > 0, got {msg.stride}')
     height, width = int(msg.height), int(msg.width)
     if height <= 0 or width <= 0 or height * width > MAX_FIELD_CELLS:
-        raise ValueError(f'field size {height} x {width} is empty or too large')
+        raise InvalidMessage('wrong_size', f'field size {height} x {width} is empty or too large')
     if msg.image_width > 0 and msg.image_height > 0:
         # Field size is ceil(image / stride); allow one cell of rounding either way.
         for name, cells, pixels in (('height', height, msg.image_height),
                                     ('width', width, msg.image_width)):
             if abs(cells - pixels / stride) > 1.0:
-                raise ValueError(f'field {name} {cells} does not match image {name} {pixels} '
-                                 f'at stride {stride:g} (expected {math.ceil(pixels / stride)})')
+                raise InvalidMessage(
+                    'wrong_size', f'field {name} {cells} does not match image {name} {pixels} '
+                    f'at stride {stride:g} (expected {math.ceil(pixels / stride)})')
     joint_names = list(msg.joint_names)
     limb_names = list(msg.limb_names)
     if len(set(joint_names)) != len(joint_names) or len(set(limb_names)) != len(limb_names):
-        raise ValueError('joint_names and limb_names must not repeat')
+        raise InvalidMessage('bad_names', 'joint_names and limb_names must not repeat')
     missing = [j for j in JOINT_NAMES if j not in joint_names]
     if missing:
-        raise ValueError(f'joints {missing} missing from joint_names {joint_names}')
+        raise InvalidMessage(
+            'bad_names', f'joints {missing} missing from joint_names {joint_names}')
     limb_sources = _limb_sources(limb_names)
     cells = height * width
     conf = _decode(msg.confidence, msg.encoding, len(joint_names) * cells, 'confidence maps',
@@ -122,7 +136,10 @@ def part_fields_from_msg(msg) -> PartFields:
     # Confidences are probabilities: a slightly negative float from a network would break the
     # likelihood's square roots downstream, so clip rather than reject.
     fields = PartFields(np.clip(conf, 0.0, 1.0), np.ascontiguousarray(paf, np.float32), stride)
-    fields.validate()
+    try:
+        fields.validate()
+    except ValueError as err:
+        raise InvalidMessage('malformed', str(err)) from err
     return fields
 
 
@@ -166,10 +183,11 @@ def check_camera_info(msg, camera, rel_tol: float = 0.01,
     """
     k = np.asarray(msg.k, float)
     if k.size != 9 or not np.isfinite(k).all():
-        raise ValueError('camera_info K is not 9 finite values')
+        raise InvalidMessage('bad_camera_info', 'camera_info K is not 9 finite values')
     k = k.reshape(3, 3)
     if k[0, 0] <= 0 or k[1, 1] <= 0 or abs(np.linalg.det(k)) < 1e-9:
-        raise ValueError(f'camera_info K is zero or singular (fx={k[0, 0]:g}, fy={k[1, 1]:g})')
+        raise InvalidMessage(
+            'zero_k', f'camera_info K is zero or singular (fx={k[0, 0]:g}, fy={k[1, 1]:g})')
     problems = []
     size = (int(msg.width), int(msg.height))
     if all(size) and size != (camera.width, camera.height):
