@@ -82,6 +82,7 @@ def find_msg_dir() -> Path:
     if os.environ.get('MVBAYES_MSGS_DIR'):
         candidates.append(Path(os.environ['MVBAYES_MSGS_DIR']))
     candidates.append(Path(__file__).resolve().parents[3] / MSGS_PACKAGE / 'msg')
+    candidates.append(Path.cwd() / MSGS_PACKAGE / 'msg')
     try:
         from ament_index_python.packages import get_package_share_directory
         candidates.append(Path(get_package_share_directory(MSGS_PACKAGE)) / 'msg')
@@ -95,7 +96,7 @@ def find_msg_dir() -> Path:
 
 
 def make_typestore(msg_dir: Optional[Path] = None):
-    """A rosbags typestore for ROS 2 Jazzy plus the mvbayes_msgs types."""
+    """Return a rosbags typestore for ROS 2 Jazzy plus the mvbayes_msgs types."""
     from rosbags.typesys import get_types_from_msg, get_typestore, Stores
     store = get_typestore(Stores.ROS2_JAZZY)
     msg_dir = find_msg_dir() if msg_dir is None else Path(msg_dir)
@@ -121,8 +122,8 @@ class MessageFactory:
         """Return a std_msgs/Header."""
         time_type = self.types['builtin_interfaces/msg/Time']
         sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-        return self.types['std_msgs/msg/Header'](stamp=time_type(sec=sec, nanosec=nanosec),
-                                                  frame_id=frame_id)
+        stamp = time_type(sec=sec, nanosec=nanosec)
+        return self.types['std_msgs/msg/Header'](stamp=stamp, frame_id=frame_id)
 
     def camera_info(self, camera, stamp_ns: int, frame_id: str):
         """Return a sensor_msgs/CameraInfo of a core Camera."""
@@ -165,7 +166,7 @@ class ConversionStats:
     frames: int
     messages: int
     seconds: float
-    bytes: int
+    size_bytes: int
 
 
 def write_bag(source: DatasetSource, output, encoding: str = 'uint8', compress: bool = True,
@@ -249,8 +250,8 @@ class ShelfSource:
         self.rig = self.dataset.rig
         self.frame_rate = self.dataset.frame_rate
         self.frames = self.dataset.frames
-        self.options = dict(stride=stride, sigma_px=sigma_px, half_width_px=half_width_px,
-                            paf_power=paf_power)
+        self.options = {'stride': stride, 'sigma_px': sigma_px,
+                        'half_width_px': half_width_px, 'paf_power': paf_power}
 
     def part_fields(self, index: int) -> List[Optional[PartFields]]:
         """Render all cameras of one frame."""

@@ -1,7 +1,8 @@
 """Where the project's bundled data lives (the repository's top-level `data/` folder).
 
 Looked up in order: $MVBAYES_DATA_DIR; `data/` of the source checkout this module lies in (also
-a colcon `--symlink-install`); `share/mvbayes_ros/data` of an installed package.
+a colcon `--symlink-install`); `./data` (an installed copy run from the repository root);
+`share/mvbayes_ros/data` of an installed package.
 """
 import os
 from pathlib import Path
@@ -13,6 +14,7 @@ def data_root() -> Path:
     if os.environ.get('MVBAYES_DATA_DIR'):
         tried.append(Path(os.environ['MVBAYES_DATA_DIR']))
     tried.append(Path(__file__).resolve().parents[3] / 'data')
+    tried.append(Path.cwd() / 'data')  # an installed copy run from the repository root
     try:
         from ament_index_python.packages import get_package_share_directory
         tried.append(Path(get_package_share_directory('mvbayes_ros')) / 'data')
@@ -22,7 +24,7 @@ def data_root() -> Path:
         if (place / 'shelf').is_dir():
             return place
     raise ValueError('bundled data not found (tried ' + ', '.join(map(str, tried))
-                     + '); set MVBAYES_DATA_DIR to the repository\'s data/ folder')
+                     + '); set MVBAYES_DATA_DIR to the data/ folder of the repository')
 
 
 def shelf_root() -> Path:

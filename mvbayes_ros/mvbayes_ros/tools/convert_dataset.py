@@ -93,7 +93,7 @@ def main(argv=None) -> int:
         print(f'convert_dataset: error: {err}', file=sys.stderr)
         return 2
     print(f'wrote {stats.path}: {stats.frames} frames, {stats.messages} messages, '
-          f'{stats.bytes / 1e6:.1f} MB in {time.perf_counter() - began:.1f} s')
+          f'{stats.size_bytes / 1e6:.1f} MB in {time.perf_counter() - began:.1f} s')
     return 0
 
 
