@@ -1,11 +1,12 @@
 """Per-frame cost of the tracker versus the number of people and cameras.
 
 For every (people, cameras) setting a synthetic studio scene (ring of cameras, 1032 x 776 images,
-part fields at stride 8, detector-like noise) is rendered beforehand, then the tracker built at
-its default settings steps through it; the first frames, in which everybody is initialised, are
-a warm-up and not timed. Printed: the median per-frame time of predict + update + initialise,
-split by stage (`tracker.last_stage_ms`), the number of tracks alive, the machine's core count
-and, per camera count, the least-squares per-additional-person slope and how linear it stays.
+part fields at stride 8, detector-like noise) is rendered frame by frame, outside the timed
+window, and the tracker built at its default settings steps through it; the first frames, in
+which everybody is initialised, are a warm-up and not timed. Printed: the median per-frame time
+of predict + update + initialise, split by stage (`tracker.last_stage_ms`), the number of tracks
+alive, the machine's core count and, per camera count, the least-squares per-additional-person
+slope and how linear it stays.
 
     speed_benchmark [--quick] [--json PATH] [--people 1 2 4] [--cameras 5] [--param key=value]
 """
@@ -69,12 +70,12 @@ def run_setting(num_people: int, num_cameras: int, frames: int = 30, warmup: int
                 params: Optional[dict] = None, seed: int = 0) -> dict:
     """Time `frames` tracker steps after `warmup` untimed ones; return the JSON record."""
     rig, scene = make_scene(num_people, num_cameras, warmup + frames, seed)
-    inputs = [f.fields for f in scene]  # render everything first: only the tracker is timed
     tracker = make_tracker(rig, params)
     totals: List[float] = []
     stages: Dict[str, List[float]] = {}
     tracks: List[int] = []
-    for index, fields in enumerate(inputs):
+    for index in range(len(scene)):
+        fields = scene.frame(index).fields  # rendered outside the timed window
         start = time.perf_counter()
         estimates = tracker.step(fields)
         elapsed = 1000.0 * (time.perf_counter() - start)

@@ -1,0 +1,137 @@
+"""Tracking benchmark on the synthetic studio: CLEAR MOT per joint and person-level figures.
+
+The scene (defaults: 4 cameras, 6 people, 300 frames) has people entering and leaving at random
+times, crowded into a small floor so that they occlude each other, with detector-like noise
+(jitter, misses, false peaks). The tracker runs twice on the same frames: with tracking, and
+frame by frame with only pose initialisation (`tracking=False`, the paper's ablation). Both are
+scored with `evaluation.mot` (nose, wrists, ankles within 10 cm; people within 0.2 m mean joint
+distance); the goal is a mean MOTA of at least 0.90 and at most one person ID switch per 1000
+person-frames.
+
+    tracking_benchmark [--frames 300] [--people 6] [--cameras 4] [--json PATH]
+                       [--write-dataset DIR] [--param key=value]
+"""
+import argparse
+import json
+import sys
+import time
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .speed_benchmark import _parse_params, make_tracker
+from ..data.synthetic import (make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene,
+                              write_detection_layout)
+from ..evaluation.mot import evaluate_tracking, predictions_from_estimates, summarise
+
+GOAL_MOTA = 0.90
+GOAL_SWITCHES_PER_1000 = 1.0
+
+
+def make_scene(num_people: int = 6, num_cameras: int = 4, num_frames: int = 300,
+               seed: int = 0, half_side: float = 1.5) -> SyntheticScene:
+    """Build the crowded studio: small floor, people coming and going, occlusion and noise."""
+    rig = make_ring_rig(num_cameras, radius=half_side + 3.0, image_size=(1032, 776))
+    noise = NoiseConfig(jitter_px=2.0, miss_rate=0.05, false_peaks=0.3, score_range=(0.6, 1.0),
+                        paf_range=(0.6, 1.0), occlusion=True)
+    config = SceneConfig(num_people=num_people, num_frames=num_frames,
+                         volume=((-half_side, half_side), (-half_side, half_side)),
+                         min_separation=0.5, enter_exit=True,
+                         min_presence=min(60, num_frames), noise=noise)
+    return SyntheticScene(rig, config, seed=seed)
+
+
+def run_tracker(scene: SyntheticScene, params: dict, confirmed_only: bool = False):
+    """Step a fresh tracker through the scene; return per-frame predictions and ms/frame.
+
+    Frames are rendered one at a time (a whole scene's part fields would take gigabytes).
+    """
+    tracker = make_tracker(scene.rig, params)
+    predictions, times = [], []
+    for t in range(len(scene)):
+        fields = scene.frame(t).fields
+        start = time.perf_counter()
+        estimates = tracker.step(fields)
+        times.append(1000.0 * (time.perf_counter() - start))
+        kept = [e for e in estimates if getattr(e, 'state', 'confirmed') != 'lost'
+                and (not confirmed_only or getattr(e, 'state', 'confirmed') == 'confirmed')]
+        predictions.append(predictions_from_estimates(kept))
+    return predictions, float(np.median(times))
+
+
+def scene_statistics(scene: SyntheticScene):
+    """Return the ground truth per frame and how hard the scene is.
+
+    Difficulty: person-frames, fraction of in-view joints occluded, fraction of joints that
+    at most one camera detects, entries and exits.
+    """
+    truth, views, occluded, in_view = [], [], 0, 0
+    for t in range(len(scene)):
+        frame = scene.frame(t)
+        truth.append((frame.person_ids, frame.joints))
+        views.append(frame.views_per_joint().ravel())
+        occluded += int(frame.occluded.sum())
+        in_view += int(frame.in_view.sum())
+    views = np.concatenate(views)
+    stats = {'person_frames': int(sum(len(ids) for ids, _ in truth)),
+             'occluded_fraction': occluded / max(in_view, 1),
+             'joints_in_at_most_one_view': float(np.mean(views <= 1)) if len(views) else 0.0,
+             'entries': int((scene.presence[:, 0] > 0).sum()),
+             'exits': int((scene.presence[:, 1] < len(scene)).sum())}
+    return truth, stats
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run tracking and initialisation-only on one scene and print both score tables."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--frames', type=int, default=300)
+    parser.add_argument('--people', type=int, default=6)
+    parser.add_argument('--cameras', type=int, default=4)
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--param', action='append', default=[], metavar='KEY=VALUE',
+                        help='tracker parameter override (JSON value), repeatable')
+    parser.add_argument('--confirmed-only', action='store_true',
+                        help='score only confirmed tracks of the tracking run')
+    parser.add_argument('--no-baseline', action='store_true',
+                        help='skip the initialisation-only run')
+    parser.add_argument('--json', metavar='PATH', help='write both reports as JSON')
+    parser.add_argument('--write-dataset', metavar='DIR',
+                        help='also write the scene in the Shelf detection layout')
+    args = parser.parse_args(argv)
+    params = _parse_params(args.param)
+
+    scene = make_scene(args.people, args.cameras, args.frames, args.seed)
+    truth, stats = scene_statistics(scene)
+    print(f'scene: {args.cameras} cameras, {args.people} people, {args.frames} frames, '
+          f'{stats["person_frames"]} person-frames, {stats["entries"]} entries, '
+          f'{stats["exits"]} exits, {100 * stats["occluded_fraction"]:.1f} % of joints in view '
+          f'occluded, {100 * stats["joints_in_at_most_one_view"]:.1f} % seen in <= 1 view')
+    if args.write_dataset:
+        write_detection_layout(scene, args.write_dataset)
+        print(f'wrote the detection layout to {args.write_dataset}')
+
+    runs = [('tracking', dict(params, tracking=True), args.confirmed_only)]
+    if not args.no_baseline:
+        runs.append(('initialisation only', dict(params, tracking=False), False))
+    results = {'scene': stats}
+    for name, run_params, confirmed_only in runs:
+        predictions, ms = run_tracker(scene, run_params, confirmed_only)
+        report = evaluate_tracking(truth, predictions)
+        results[name] = dict(report.as_dict(), median_ms=ms)
+        print(f'\n== {name} ({ms:.0f} ms per frame)')
+        print(report.table())
+        print(summarise(report))
+    tracked = results['tracking']
+    meets = tracked['average']['mota'] >= GOAL_MOTA and \
+        tracked['person_id_switches_per_1000'] <= GOAL_SWITCHES_PER_1000
+    print(f'\ngoal (mean MOTA >= {GOAL_MOTA}, <= {GOAL_SWITCHES_PER_1000} person ID switches per'
+          f' 1000 person-frames): {"met" if meets else "NOT met"}')
+    if args.json:
+        with open(args.json, 'w') as out:
+            json.dump(results, out, indent=1)
+        print(f'wrote {args.json}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
