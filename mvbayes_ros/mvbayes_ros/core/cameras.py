@@ -3,8 +3,8 @@
 Convention: x_cam = R X + t (world -> camera), pixel = K * distort(x_cam / z). World frame:
 metres, z up. Distortion coefficients follow OpenCV's order (k1, k2, p1, p2, k3).
 """
-import json
 from dataclasses import dataclass, field
+import json
 from pathlib import Path
 from typing import Sequence
 
@@ -32,7 +32,8 @@ class Camera:
         if not np.isfinite(self.K).all() or abs(np.linalg.det(self.K)) < 1e-9:
             raise ValueError(f'camera {self.name}: intrinsics K are singular or not finite')
         if abs(np.linalg.det(self.R) - 1.0) > 1e-3:
-            raise ValueError(f'camera {self.name}: R is not a rotation (det {np.linalg.det(self.R)})')
+            raise ValueError(f'camera {self.name}: R is not a rotation '
+                             f'(det {np.linalg.det(self.R):.4f})')
         if self.width <= 0 or self.height <= 0:
             raise ValueError(f'camera {self.name}: image size must be positive')
 

@@ -24,7 +24,8 @@ class PartFields:
     def validate(self):
         """Raise ValueError with a clear message when the arrays are malformed."""
         if self.conf.ndim != 3 or self.conf.shape[0] != NUM_JOINTS:
-            raise ValueError(f'confidence maps must be ({NUM_JOINTS}, H, W), got {self.conf.shape}')
+            raise ValueError(
+                f'confidence maps must be ({NUM_JOINTS}, H, W), got {self.conf.shape}')
         h, w = self.conf.shape[1:]
         if self.paf.shape != (NUM_LIMBS, 2, h, w):
             raise ValueError(f'PAFs must be ({NUM_LIMBS}, 2, {h}, {w}), got {self.paf.shape}')

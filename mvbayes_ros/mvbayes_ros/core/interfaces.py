@@ -22,10 +22,10 @@ class MotionModel(Protocol):
 
 
 class PoseGenerator(Protocol):
-    """g: spawns the samples of a new track from one (possibly incomplete) pose (Sec. 3.3)."""
+    """The generator g: samples of a new track from one, maybe incomplete, pose (Sec. 3.3)."""
 
     def sample(self, pose: torch.Tensor, visible: torch.Tensor, num_samples: int) -> torch.Tensor:
-        """pose (J, 3) with arbitrary values where visible (J,) is False -> (num_samples, J, 3)."""
+        """Draw (num_samples, J, 3) from pose (J, 3); rows where visible (J,) is False are unknown."""
 
 
 class ConfidenceSubtractor(Protocol):
@@ -37,5 +37,7 @@ class ConfidenceSubtractor(Protocol):
 
         conf: (C, J, H, W) confidence maps; joints_uv: (C, N, J, 2) projected sample joints in
         image pixels (NaN where behind the camera); stride: (C,) pixels per field cell.
-        Returns the new (C, J, H, W) maps; the input is not modified.
+        Returns the new (C, J, H, W) maps; the input is not modified. An implementation may
+        also offer `subtract_many(conf, [joints_uv, ...], stride)` to remove several people in
+        one call; the tracker uses it when present.
         """

@@ -1,0 +1,227 @@
+"""Pose initialisation (paper Sec. 3.3): peaks -> pairwise triangulation -> clusters -> poses.
+
+Given confidence maps from which the tracked people have been removed, finds the part-map
+peaks, triangulates same-joint peaks of every camera pair that lie near each other's epipolar
+lines, merges redundant 3D points by agglomerative clustering, assembles poses greedily along
+the part affinity fields (dropping limbs of implausible length) and scores each candidate
+with Eq. 7 over all views.
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy.cluster.hierarchy import fcluster, linkage
+import torch
+import torch.nn.functional as F
+
+from .cameras import CameraRig
+from .generation import complete_with_template
+from .observation import FrameObservation
+from .skeleton import LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
+from .triangulation import epipolar_distance, reprojection_error, triangulate_dlt
+
+
+@dataclass
+class PoseCandidate:
+    """A 3D pose assembled from triangulated joints."""
+
+    joints: np.ndarray    # (J, 3); rows of missing joints are filled from the template
+    visible: np.ndarray   # (J,) bool: joints that were triangulated
+    score: float          # log10 of Eq. 7 over all cameras, above the no-support floor
+
+
+def find_peaks(conf: torch.Tensor, stride: torch.Tensor, threshold: float) -> np.ndarray:
+    """Local maxima above threshold of (C, J, H, W) maps -> rows [camera, joint, u, v, score].
+
+    A 3x3 non-maximum suppression on the field grid, refined to sub-cell precision with the
+    confidence-weighted centroid of the 3x3 neighbourhood; u, v in image pixels.
+    """
+    # Threshold first: only the few cells above it need the 3x3 maximum test.
+    cam, joint, row, col = torch.nonzero(conf > threshold, as_tuple=True)
+    if len(cam) == 0:
+        return np.zeros((0, 5))
+    padded = F.pad(conf, (1, 1, 1, 1))
+    offsets = torch.tensor([-1, 0, 1], device=conf.device)
+    rows = row[:, None, None] + 1 + offsets[None, :, None]
+    cols = col[:, None, None] + 1 + offsets[None, None, :]
+    patch = padded[cam[:, None, None], joint[:, None, None], rows, cols]  # (P, 3, 3)
+    is_peak = patch[:, 1, 1] >= patch.amax((1, 2))
+    cam, joint, row, col, patch = cam[is_peak], joint[is_peak], row[is_peak], col[is_peak], \
+        patch[is_peak]
+    total = patch.sum((1, 2)).clamp(min=1e-9)
+    d_row = (patch.sum(2) * offsets).sum(1) / total
+    d_col = (patch.sum(1) * offsets).sum(1) / total
+    s = stride[cam]
+    u = (col.float() + d_col) * s
+    v = (row.float() + d_row) * s
+    score = conf[cam, joint, row, col]
+    return torch.stack([cam.float(), joint.float(), u, v, score], 1).cpu().numpy()
+
+
+class PoseInitialiser:
+    """Finds new people in confidence maps (Sec. 3.3)."""
+
+    def __init__(self, rig: CameraRig, config):
+        self.rig = rig
+        self.config = config
+        self.fundamentals = {(a, b): rig.fundamental(a, b)
+                             for a in range(len(rig)) for b in range(len(rig)) if a < b}
+        self.limb_range = np.array(LIMB_LENGTH_RANGE)
+
+    def candidates(self, obs: FrameObservation, conf: torch.Tensor, peak_filter=None):
+        """All pose candidates in the (already subtracted) maps, best first.
+
+        `peak_filter(peaks) -> peaks` removes peaks of tracked people when the subtraction
+        works on peaks rather than maps.
+        """
+        peaks = find_peaks(conf, obs.stride, self.config.peak_threshold)
+        if peak_filter is not None:
+            peaks = peak_filter(peaks)
+        points = self.triangulate(peaks, obs.present)
+        joints = [self.cluster(p) for p in points]
+        people = self.assemble(obs, joints)
+        return self.score(obs, people)
+
+    def triangulate(self, peaks: np.ndarray, present: np.ndarray):
+        """Per joint, the (M, 4) triangulated points [x, y, z, weight] of all camera pairs."""
+        cfg = self.config
+        per_joint = [[] for _ in range(NUM_JOINTS)]
+        if len(peaks) == 0:
+            return [np.zeros((0, 4)) for _ in range(NUM_JOINTS)]
+        cams = peaks[:, 0].astype(int)
+        undistorted = peaks[:, 2:4].copy()
+        for c in np.unique(cams):
+            mask = cams == c
+            undistorted[mask] = self.rig.undistort_pixels(c, peaks[mask, 2:4])
+        for (a, b), fundamental in self.fundamentals.items():
+            if not (present[a] and present[b]):
+                continue
+            ia, ib = np.flatnonzero(cams == a), np.flatnonzero(cams == b)
+            if len(ia) == 0 or len(ib) == 0:
+                continue
+            same_joint = peaks[ia, 1][:, None] == peaks[ib, 1][None, :]
+            dist = epipolar_distance(fundamental, undistorted[ia], undistorted[ib])
+            pa, pb = np.nonzero(same_joint & (dist < cfg.epipolar_threshold_px))
+            if len(pa) == 0:
+                continue
+            ia, ib = ia[pa], ib[pb]
+            proj_a = self.rig.projection_matrices[a]
+            proj_b = self.rig.projection_matrices[b]
+            xyz, _ = triangulate_dlt(proj_a, proj_b, undistorted[ia], undistorted[ib])
+            err = np.maximum(reprojection_error(proj_a, xyz, undistorted[ia]),
+                             reprojection_error(proj_b, xyz, undistorted[ib]))
+            ok = np.isfinite(xyz).all(1) & (err < cfg.reprojection_threshold_px)
+            if cfg.world_bounds is not None:
+                lo, hi = np.asarray(cfg.world_bounds[:3]), np.asarray(cfg.world_bounds[3:])
+                ok &= np.all((xyz >= lo) & (xyz <= hi), axis=1)
+            weight = peaks[ia, 4] * peaks[ib, 4]
+            joint = peaks[ia, 1].astype(int)
+            for jt in np.unique(joint[ok]):
+                sel = ok & (joint == jt)
+                per_joint[jt].append(np.hstack([xyz[sel], weight[sel, None]]))
+        return [np.vstack(p) if p else np.zeros((0, 4)) for p in per_joint]
+
+    def cluster(self, points: np.ndarray) -> np.ndarray:
+        """Merge redundant 3D points (Ward clustering, threshold eps_j) -> (K, 4) means."""
+        if len(points) <= 1:
+            return points
+        labels = fcluster(linkage(points[:, :3], method='ward'), self.config.cluster_distance,
+                          criterion='distance')
+        order = np.argsort(labels)
+        labels = labels[order]
+        pts = points[order]
+        starts = np.flatnonzero(np.r_[True, labels[1:] != labels[:-1]])
+        weight_sum = np.add.reduceat(pts[:, 3], starts)
+        centre = np.add.reduceat(pts[:, :3] * pts[:, 3:], starts) / weight_sum[:, None]
+        return np.hstack([centre, weight_sum[:, None]])
+
+    def assemble(self, obs: FrameObservation, joints):
+        """Greedy PAF-based limb assembly -> list of (J,) arrays of point indices (-1 = none)."""
+        cfg = self.config
+        people = []                              # each: (J,) int array of point indices
+        owner = [{} for _ in range(NUM_JOINTS)]  # point index -> person index
+        for limb, (ja, jb) in enumerate(LIMBS):
+            pa, pb = joints[ja], joints[jb]
+            if len(pa) == 0 or len(pb) == 0:
+                continue
+            length = np.linalg.norm(pa[:, None, :3] - pb[None, :, :3], axis=-1)
+            lo, hi = self.limb_range[limb]
+            score = self.limb_paf_score(obs, limb, pa[:, :3], pb[:, :3])
+            score[(length < lo) | (length > hi)] = -1.0
+            order = np.argsort(-score, axis=None)
+            used_a, used_b = set(), set()
+            for flat in order:
+                ia, ib = divmod(int(flat), len(pb))
+                if score[ia, ib] < cfg.paf_threshold:
+                    break
+                if ia in used_a or ib in used_b:
+                    continue
+                used_a.add(ia)
+                used_b.add(ib)
+                self._connect(people, owner, ja, ia, jb, ib)
+        return [p for p in people if (p >= 0).sum() >= cfg.min_joints], joints
+
+    @staticmethod
+    def _connect(people, owner, ja, ia, jb, ib):
+        person_a, person_b = owner[ja].get(ia), owner[jb].get(ib)
+        if person_a is None and person_b is None:
+            person = np.full(NUM_JOINTS, -1)
+            person[ja], person[jb] = ia, ib
+            people.append(person)
+            owner[ja][ia] = owner[jb][ib] = len(people) - 1
+        elif person_b is None:
+            if people[person_a][jb] < 0:
+                people[person_a][jb] = ib
+                owner[jb][ib] = person_a
+        elif person_a is None:
+            if people[person_b][ja] < 0:
+                people[person_b][ja] = ia
+                owner[ja][ia] = person_b
+        elif person_a != person_b:
+            a, b = people[person_a], people[person_b]
+            if np.all((a < 0) | (b < 0)):   # merge only people without conflicting joints
+                a[b >= 0] = b[b >= 0]
+                for jt in np.flatnonzero(b >= 0):
+                    owner[jt][int(b[jt])] = person_a
+                b[:] = -1
+
+    def limb_paf_score(self, obs: FrameObservation, limb: int, pa: np.ndarray, pb: np.ndarray):
+        """PAF support of every 3D segment pa[i]-pb[k]: mean of the best two cameras' integrals."""
+        device = obs.device
+        a = torch.as_tensor(pa, dtype=torch.float32, device=device)
+        b = torch.as_tensor(pb, dtype=torch.float32, device=device)
+        uv_a, _ = obs.project(a)                     # (C, na, 2)
+        uv_b, _ = obs.project(b)                     # (C, nb, 2)
+        na, nb = len(pa), len(pb)
+        ua = uv_a[:, :, None].expand(-1, na, nb, 2).reshape(obs.num_cameras, -1, 1, 2)
+        ub = uv_b[:, None, :].expand(-1, na, nb, 2).reshape(obs.num_cameras, -1, 1, 2)
+        integral = obs.paf_integral(ua, ub, limbs=[limb])[..., 0]   # (C, na*nb)
+        integral = integral * obs.present_t[:, None]
+        k = min(2, int(obs.present.sum()))
+        best = integral.topk(k, dim=0).values.mean(0) if k > 0 else integral[0] * 0
+        return best.reshape(na, nb).cpu().numpy()
+
+    def score(self, obs: FrameObservation, assembled):
+        """Eq. 7 over all cameras for every candidate; limbs with a missing joint score 0."""
+        people, joints = assembled
+        if not people:
+            return []
+        poses = np.zeros((len(people), NUM_JOINTS, 3))
+        visible = np.zeros((len(people), NUM_JOINTS), bool)
+        for k, person in enumerate(people):
+            for jt in np.flatnonzero(person >= 0):
+                poses[k, jt] = joints[jt][person[jt], :3]
+                visible[k, jt] = True
+            poses[k] = complete_with_template(torch.as_tensor(poses[k]),
+                                              torch.as_tensor(visible[k])).numpy()
+        pose_t = torch.as_tensor(poses, dtype=torch.float32, device=obs.device)
+        uv, _ = obs.project(pose_t)
+        phi = obs.limb_scores(uv)
+        limb_from, limb_to = [a for a, _ in LIMBS], [b for _, b in LIMBS]
+        limb_ok = torch.as_tensor(visible[:, limb_from] & visible[:, limb_to], device=obs.device)
+        phi = phi * limb_ok[None]
+        log_score = obs.all_camera_log_scores(phi) - obs.log_score_floor()
+        scores = (log_score / math.log(10.0)).cpu().numpy()
+        result = [PoseCandidate(poses[k], visible[k], float(scores[k]))
+                  for k in range(len(people))]
+        return sorted(result, key=lambda cand: -cand.score)

@@ -1,0 +1,429 @@
+"""The recursive Bayesian multi-person pose tracker (Kwon, Tanke and Gall, ACCV 2020).
+
+Every person is a set of 3D pose samples with its own filter. One `step` per synchronised
+frame runs, batched over all people at once so that cost grows linearly with them:
+predict (Sec. 3.1) -> importance weights per camera pair + stochastic universal resampling +
+joint refinement (Sec. 3.2) -> estimates (Sec. 3.4) -> track management -> initialisation of
+new people in the maps with the tracked people removed (Sec. 3.3).
+"""
+from dataclasses import dataclass, field, fields
+import functools
+import math
+import time
+from typing import List, Optional, Tuple
+
+import numpy as np
+import torch
+
+from .cameras import CameraRig
+from .fields import FrameFields
+from .initialisation import PoseInitialiser
+from .observation import FrameObservation, TorchRig
+from .resampling import split_evenly, stochastic_universal_sampling
+from .skeleton import NUM_JOINTS
+
+
+@dataclass
+class TrackerConfig:
+    """Every hyper-parameter of the filter, with the paper's or the authors' default."""
+
+    num_samples: int = 300
+    """3D pose samples per person (paper's timing setting; the authors' script uses 600)."""
+    paf_samples: int = 10
+    """Points sampled along a projected limb for the PAF line integral of Eq. 8."""
+    eps: float = 0.1
+    """The epsilon of Eq. 7 (authors: 0.1); also the floor added to confidences in refinement."""
+    resampling: bool = True
+    """Importance resampling per camera pair (off: each pair keeps a fixed share, ablation)."""
+    refinement: bool = True
+    """Joint refinement by random search (off: ablation)."""
+    refine_samples: int = 50
+    """Gaussian candidates per joint and sample in refinement (paper timing: 50; authors 100)."""
+    joint_std: float = 0.03
+    """Standard deviation in metres of the refinement candidates (authors: 0.03)."""
+    tracking: bool = True
+    """Off: forget all tracks every frame, i.e. only pose initialisation (ablation)."""
+    peak_threshold: float = 0.3
+    """Minimum confidence of a part-map peak used for initialisation (authors: 0.3)."""
+    epipolar_threshold_px: float = 15.0
+    """Maximum distance in pixels of a peak to the epipolar line of its partner."""
+    reprojection_threshold_px: float = 15.0
+    """Maximum reprojection error in pixels of a triangulated joint in both views."""
+    cluster_distance: float = 0.05
+    """eps_j: distance threshold in metres of the Ward clustering of 3D joints (authors: 0.05)."""
+    paf_threshold: float = 0.5
+    """Minimum PAF support (mean of the two best views' line integrals) to connect a limb."""
+    min_joints: int = 5
+    """Minimum number of joints of a new pose candidate (authors: 5)."""
+    pose_distance_threshold: float = 0.3
+    """A candidate closer than this (mean joint distance, m) to a track is not a new person."""
+    trigger_threshold: float = 2.0
+    """Minimum track score (log10 of Eq. 7 over the no-support floor) to start a track."""
+    kill_threshold: float = 0.5
+    """Track score below which a frame counts as unobserved."""
+    frames_kept: int = 10
+    """Frames an unobserved track is kept before it ends (authors: 10)."""
+    confirm_frames: int = 2
+    """Observed frames after which a track is confirmed."""
+    merge_distance: float = 0.15
+    """Tracks whose mean poses are closer than this (m) are duplicates; the younger ends."""
+    max_new_tracks: int = 10
+    """Upper bound on the tracks started in one frame."""
+    world_bounds: Optional[Tuple[float, float, float, float, float, float]] = None
+    """Optional (xmin, ymin, zmin, xmax, ymax, zmax) volume for triangulated joints, metres."""
+    subtraction_radius_px: float = 12.0
+    """Radius of the analytic confidence subtraction (used when no network is loaded)."""
+
+    def __post_init__(self):
+        for name in ('num_samples', 'paf_samples', 'refine_samples', 'min_joints',
+                     'frames_kept', 'max_new_tracks'):
+            if getattr(self, name) < 1:
+                raise ValueError(f'TrackerConfig.{name} must be >= 1')
+        for name in ('eps', 'joint_std', 'cluster_distance', 'epipolar_threshold_px',
+                     'reprojection_threshold_px'):
+            if not getattr(self, name) > 0:
+                raise ValueError(f'TrackerConfig.{name} must be > 0')
+        if self.min_joints > NUM_JOINTS:
+            raise ValueError(f'TrackerConfig.min_joints must be <= {NUM_JOINTS}')
+
+    @classmethod
+    def field_docs(cls):
+        """Name -> (default, one-line description), parsed from the field docstrings."""
+        import ast
+        import inspect
+        tree = ast.parse(inspect.getsource(cls))
+        docs = {}
+        body = tree.body[0].body
+        for node, nxt in zip(body, body[1:]):
+            if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr):
+                docs[node.target.id] = nxt.value.value
+        return {f.name: (f.default, docs.get(f.name, '')) for f in fields(cls)}
+
+
+@dataclass
+class TrackEstimate:
+    """What the tracker reports for one person and frame."""
+
+    track_id: int
+    joints: np.ndarray        # (J, 3) weighted mean of the samples, metres
+    std: np.ndarray           # (J,) weighted spread of the samples, metres
+    confidence: np.ndarray    # (J,) part confidence of the mean joint in its best views
+    age: int                  # frames since the track started
+    frames_unobserved: int    # consecutive frames below the kill threshold
+    state: str                # 'tentative' | 'confirmed' | 'lost'
+    score: float              # log10 track score over the no-support floor
+
+
+@dataclass
+class _Track:
+    track_id: int
+    samples: torch.Tensor                # (N, J, 3)
+    state: Optional[torch.Tensor]        # (N, H) motion-model state or None
+    age: int = 0
+    observed_frames: int = 0
+    frames_unobserved: int = 0
+    score: float = 0.0
+    mean: np.ndarray = field(default=None)
+
+
+class Tracker:
+    """Multi-person 3D pose tracker; see the module docstring."""
+
+    def __init__(self, rig: CameraRig, config: TrackerConfig, motion, generator, subtractor,
+                 device='cpu', seed: int = 0):
+        self.rig = rig
+        self.config = config
+        self.motion = motion
+        self.generator = generator
+        self.subtractor = subtractor
+        self.device = torch.device(device)
+        self.torch_rig = TorchRig(rig, self.device)
+        self.initialiser = PoseInitialiser(rig, config)
+        self.rng = torch.Generator(device=self.device)
+        self.reseed(seed)
+        self.tracks: List[_Track] = []
+        self.ended_track_ids: List[int] = []
+        self.last_stage_ms = {}
+        self.frame_count = 0
+        self._next_id = 0
+
+    def reseed(self, seed: int):
+        """Make the following steps reproducible (also seeds torch's global RNG for dropout)."""
+        self.rng.manual_seed(seed)
+        torch.manual_seed(seed)
+        for part in (self.motion, self.generator):
+            if hasattr(part, 'generator'):
+                part.generator = self.rng
+
+    def reset(self):
+        """Forget every track (e.g. when a bag loops)."""
+        self.ended_track_ids = [t.track_id for t in self.tracks]
+        self.tracks = []
+
+    # ---------------------------------------------------------------- the filter
+    @torch.no_grad()
+    def step(self, frame: FrameFields) -> List[TrackEstimate]:
+        """Process one synchronised frame and return the estimates of all live tracks."""
+        if frame.num_cameras != len(self.rig):
+            raise ValueError(f'frame has {frame.num_cameras} cameras, the rig {len(self.rig)}')
+        timer = _StageTimer()
+        cfg = self.config
+        self.ended_track_ids = []
+        if not cfg.tracking:
+            self.reset()
+        obs = FrameObservation(frame, self.torch_rig, self.device, cfg.paf_samples, cfg.eps)
+        timer.lap('observe')
+        if self.tracks and frame.present.any():
+            samples, state = self._predict()
+            timer.lap('predict')
+            samples, state, group_of_sample = self._resample(obs, samples, state)
+            timer.lap('resample')
+            if cfg.refinement:
+                samples = self._refine(obs, samples, group_of_sample)
+            timer.lap('refine')
+            self._store(samples, state)
+            self._estimate(obs)
+            self._manage_tracks()
+            timer.lap('estimate')
+        if frame.present.any():
+            self._initialise(obs)
+        timer.lap('initialise')
+        self.frame_count += 1
+        self.last_stage_ms = timer.stages
+        return [self._report(t) for t in self.tracks]
+
+    def _predict(self):
+        samples = torch.cat([t.samples for t in self.tracks])
+        states = [t.state for t in self.tracks]
+        state = None if any(s is None for s in states) else torch.cat(states)
+        return self.motion.predict(samples, state)
+
+    def _store(self, samples, state):
+        n = self.config.num_samples
+        for k, track in enumerate(self.tracks):
+            track.samples = samples[k * n:(k + 1) * n]
+            track.state = None if state is None else state[k * n:(k + 1) * n]
+
+    def _resample(self, obs: FrameObservation, samples, state):
+        """Eq. 6-7 per camera pair and SUS of each pair's share, for all tracks at once."""
+        n, t = self.config.num_samples, len(self.tracks)
+        groups = len(obs.groups)
+        counts = split_evenly(n, groups)
+        group_of_sample = torch.repeat_interleave(torch.arange(groups), counts)
+        group_of_sample = group_of_sample.repeat(t).to(self.device)
+        if not self.config.resampling:
+            return samples, state, group_of_sample
+        uv, _ = obs.project(samples)
+        phi = obs.limb_scores(uv)                                   # (C, T*N, L)
+        log_w = obs.group_log_scores(phi).reshape(groups, t, n)     # (G, T, N)
+        log_w = log_w.permute(1, 0, 2).reshape(t * groups, n)
+        index = stochastic_universal_sampling(log_w, counts.repeat(t), self.rng)
+        offset = torch.repeat_interleave(torch.arange(t, device=self.device) * n, n)
+        index = index + offset
+        return samples[index], (None if state is None else state[index]), group_of_sample
+
+    def _refine(self, obs: FrameObservation, samples, group_of_sample):
+        """Joint refinement by random search (Sec. 3.2).
+
+        Every joint of every sample tries M Gaussian offsets (std joint_std) and keeps the one
+        with the highest product of (confidence + eps) over the sample's camera pair, or stays
+        where it is. The offsets are common random numbers: one set per joint and frame, shared
+        by all samples, which makes every candidate's projection an addition of two
+        precomputed projections instead of a full camera transform.
+        """
+        cfg = self.config
+        s = samples.shape[0]
+        offsets = cfg.joint_std * torch.randn((cfg.refine_samples + 1, NUM_JOINTS, 3),
+                                              generator=self.rng, device=self.device)
+        offsets[0] = 0.0                                            # candidate 0: no move
+        score = self._pair_log_confidence(obs, samples, offsets, obs.groups[group_of_sample])
+        best = score.argmax(2)                                      # (S, J)
+        joint = torch.arange(NUM_JOINTS, device=self.device)
+        return samples + offsets[best, joint[None].expand(s, -1)]
+
+    def _pair_log_confidence(self, obs: FrameObservation, samples, offsets, pairs):
+        """Sum over each sample's camera pair of log(confidence + eps) at samples + offsets.
+
+        samples (S, J, 3), offsets (M, J, 3), pairs (S, 2) -> (S, J, M). Samples are regrouped
+        per camera so that one grid_sample call over the (camera x joint) planes serves every
+        lookup; each camera sees the samples of the pairs it belongs to.
+        """
+        s, j, _ = samples.shape
+        m = offsets.shape[0]
+        c = obs.num_cameras
+        slots, used = _slots_per_camera(pairs, c)                  # (C, L) each
+        longest = slots.shape[1]
+        # Homogeneous grid coordinates: G K [R | t] applied to sample and offset separately.
+        to_grid = obs.grid_projection()                             # (C, 3, 4)
+        base = torch.matmul(samples.reshape(1, s * j, 3), to_grid[:, :, :3].transpose(1, 2))
+        base = (base + to_grid[:, None, :, 3]).reshape(c, s, j, 3)
+        base = torch.gather(base, 1, slots[:, :, None, None].expand(-1, -1, j, 3))  # (C,L,J,3)
+        valid = (base[..., 2] > 1e-6) & used[:, :, None]            # (C, L, J)
+        step = torch.matmul(offsets.reshape(1, m * j, 3), to_grid[:, :, :3].transpose(1, 2))
+        step = step.reshape(c, m, j, 3)
+        homog = base.permute(0, 2, 1, 3)[:, :, :, None] + step.permute(0, 2, 1, 3)[:, :, None]
+        grid = homog[..., :2] / homog[..., 2:].clamp(min=1e-6)     # (C, J, L, M, 2)
+        values = torch.nn.functional.grid_sample(
+            obs.log_conf().reshape(c * j, 1, obs.height, obs.width),
+            grid.reshape(c * j, 1, longest * m, 2), mode='bilinear', padding_mode='border',
+            align_corners=True).reshape(c, j, longest, m)
+        values = values.permute(0, 2, 1, 3)[valid]                  # (V, M)
+        owner = slots[:, :, None].expand(-1, -1, j)[valid]          # (V,)
+        joint = torch.arange(j, device=self.device).expand(c, longest, j)[valid]
+        score = torch.zeros((s * j, m), device=self.device)
+        score.index_add_(0, owner * j + joint, values)
+        return score.reshape(s, j, m)
+
+    # ---------------------------------------------------------------- estimates
+    def _estimate(self, obs: FrameObservation):
+        """Weighted mean (Eq. 6 with all cameras) and spread of every track's samples."""
+        n, t = self.config.num_samples, len(self.tracks)
+        samples = torch.stack([tr.samples for tr in self.tracks])  # (T, N, J, 3)
+        uv, _ = obs.project(samples.reshape(t * n, NUM_JOINTS, 3))
+        log_w = obs.all_camera_log_scores(obs.limb_scores(uv)).reshape(t, n)
+        weights = torch.softmax(log_w, dim=1)
+        mean = (weights[..., None, None] * samples).sum(1)           # (T, J, 3)
+        spread = ((samples - mean[:, None]).square().sum(-1) * weights[..., None]).sum(1).sqrt()
+        uv_mean, _ = obs.project(mean)
+        conf = obs.joint_confidence(uv_mean)                          # (C, T, J)
+        phi = obs.limb_scores(uv_mean, conf)
+        score = (obs.all_camera_log_scores(phi) - obs.log_score_floor()) / math.log(10.0)
+        conf = conf * obs.present_t[:, None, None]
+        k = min(2, int(obs.present.sum()))
+        best_conf = conf.topk(k, dim=0).values.mean(0)
+        for i, track in enumerate(self.tracks):
+            track.mean = mean[i].cpu().numpy()
+            track.spread = spread[i].cpu().numpy()
+            track.confidence = best_conf[i].cpu().numpy()
+            track.score = float(score[i])
+
+    def _manage_tracks(self):
+        cfg = self.config
+        alive = []
+        for track in self.tracks:
+            track.age += 1
+            if track.score >= cfg.kill_threshold:
+                track.frames_unobserved = 0
+                track.observed_frames += 1
+            else:
+                track.frames_unobserved += 1
+            if track.frames_unobserved > cfg.frames_kept:
+                self.ended_track_ids.append(track.track_id)
+            else:
+                alive.append(track)
+        # Duplicates: two filters locked onto one person; the older track keeps it.
+        alive.sort(key=lambda tr: tr.track_id)
+        kept = []
+        for track in alive:
+            if any(_mean_joint_distance(track.mean, other.mean) < cfg.merge_distance
+                   for other in kept):
+                self.ended_track_ids.append(track.track_id)
+            else:
+                kept.append(track)
+        self.tracks = kept
+
+    def _report(self, track: _Track) -> TrackEstimate:
+        if track.frames_unobserved > 0:
+            state = 'lost'
+        elif track.observed_frames >= self.config.confirm_frames:
+            state = 'confirmed'
+        else:
+            state = 'tentative'
+        return TrackEstimate(track.track_id, track.mean.copy(), track.spread.copy(),
+                             track.confidence.copy(), track.age, track.frames_unobserved,
+                             state, track.score)
+
+    # ---------------------------------------------------------------- new people
+    def _initialise(self, obs: FrameObservation):
+        cfg = self.config
+        removed = [t.samples for t in self.tracks]   # people already explained
+        peaks_only = hasattr(self.subtractor, 'suppress_peaks')
+        conf = obs.conf
+        if removed and not peaks_only:
+            conf = self._subtract(obs, conf, removed)
+        for _ in range(cfg.max_new_tracks):
+            peak_filter = None
+            if peaks_only and removed:
+                uvs = [obs.project(samples)[0] for samples in removed]
+                peak_filter = functools.partial(self.subtractor.suppress_peaks,
+                                                joints_uv_list=uvs, stride=obs.stride)
+            candidates = [c for c in self.initialiser.candidates(obs, conf, peak_filter)
+                          if c.score >= cfg.trigger_threshold and not self._near_track(c)]
+            if not candidates:
+                return
+            track = self._start_track(obs, candidates[0])
+            removed.append(track.samples)
+            if not peaks_only:
+                conf = self._subtract(obs, conf, [track.samples])
+
+    def _subtract(self, obs, conf, samples_per_person):
+        """Remove people from the maps; one call when the subtractor can take them all."""
+        uvs = [obs.project(samples)[0] for samples in samples_per_person]
+        if hasattr(self.subtractor, 'subtract_many'):
+            return self.subtractor.subtract_many(conf, uvs, obs.stride)
+        for uv in uvs:
+            conf = self.subtractor.subtract(conf, uv, obs.stride)
+        return conf
+
+    def _near_track(self, candidate) -> bool:
+        return any(_mean_joint_distance(candidate.joints, t.mean, candidate.visible)
+                   < self.config.pose_distance_threshold for t in self.tracks)
+
+    def _start_track(self, obs: FrameObservation, candidate) -> _Track:
+        pose = torch.as_tensor(candidate.joints, dtype=torch.float32, device=self.device)
+        visible = torch.as_tensor(candidate.visible, device=self.device)
+        samples = self.generator.sample(pose, visible, self.config.num_samples)
+        track = _Track(self._next_id, samples, self.motion.initial_state(samples))
+        self._next_id += 1
+        self.tracks.append(track)
+        # Estimates for the frame it starts in: its samples, scored like any track.
+        self._estimate_single(obs, track)
+        return track
+
+    def _estimate_single(self, obs, track):
+        tracks, self.tracks = self.tracks, [track]
+        try:
+            self._estimate(obs)
+        finally:
+            self.tracks = tracks
+        track.observed_frames = 1
+
+
+def _slots_per_camera(pairs: torch.Tensor, num_cameras: int):
+    """Lay out which samples each camera serves: (C, L) sample indices and a (C, L) used mask.
+
+    Camera c serves every sample whose pair contains it; rows are padded with sample 0.
+    """
+    s = pairs.shape[0]
+    sample_ids = torch.arange(s, device=pairs.device).repeat(2)
+    cameras = torch.cat([pairs[:, 0], pairs[:, 1]])
+    distinct = torch.cat([torch.ones(s, dtype=torch.bool, device=pairs.device),
+                          pairs[:, 1] != pairs[:, 0]])   # a singleton group counts once
+    sample_ids, cameras = sample_ids[distinct], cameras[distinct]
+    order = torch.argsort(cameras, stable=True)
+    sample_ids, cameras = sample_ids[order], cameras[order]
+    per_camera = torch.bincount(cameras, minlength=num_cameras)
+    rank = torch.arange(len(cameras), device=pairs.device) - \
+        (torch.cumsum(per_camera, 0) - per_camera)[cameras]
+    longest = int(per_camera.max())
+    slots = torch.zeros((num_cameras, longest), dtype=torch.long, device=pairs.device)
+    used = torch.zeros((num_cameras, longest), dtype=torch.bool, device=pairs.device)
+    slots[cameras, rank] = sample_ids
+    used[cameras, rank] = True
+    return slots, used
+
+
+def _mean_joint_distance(a: np.ndarray, b: np.ndarray, visible: np.ndarray = None) -> float:
+    d = np.linalg.norm(a - b, axis=-1)
+    return float(d[visible].mean() if visible is not None else d.mean())
+
+
+class _StageTimer:
+    def __init__(self):
+        self.stages = {}
+        self._last = time.perf_counter()
+
+    def lap(self, name):
+        now = time.perf_counter()
+        self.stages[name] = self.stages.get(name, 0.0) + 1000.0 * (now - self._last)
+        self._last = now
