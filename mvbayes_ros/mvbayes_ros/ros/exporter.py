@@ -1,0 +1,223 @@
+"""record: write the tracker's output to JSON Lines (and optionally a rosbag2 bag).
+
+    record --output tracks.jsonl [--topic /mvbayes/skeletons] [--bag DIR]
+           [--frame-rate 25 | --frame-topic /dataset/frame] [--max-messages N]
+
+One line per received mvbayes_msgs/TrackedSkeletonArray:
+
+    {"frame": <dataset frame number or null>, "stamp": <float seconds>,
+     "tracks": [{"id": <int>, "joints": {"<joint name>": [x, y, z], ...},
+                 "std": {"<joint name>": <metres>, ...}}]}
+
+Joint names are the message's (left_hip ... nose for the 14-joint model); joints the tracker
+marks invalid (joint_valid false) or non-finite are left out of both `joints` and `std` (JSON
+has no NaN). `--states` limits the tracks written (default: all states).
+
+Frame number of a message, first match wins:
+- `--frame-topic T` (std_msgs/Header, dataset frame number in frame_id, as `convert_dataset`
+  writes on /dataset/frame): the frame whose stamp equals the message's stamp;
+- `--frame-rate R` (with `--frame-offset K`): round(stamp * R) + K, which inverts the bag
+  converter's stamps (stamp = frame / R);
+- otherwise null.
+
+`--timing PATH` writes, per message, its stamp and the wall time it was received (the Shelf
+benchmark joins it with replay's publish log to measure latency). `--idle-timeout S` exits once
+messages have stopped for S seconds (after the first one).
+"""
+import argparse
+import json
+import math
+from pathlib import Path
+import sys
+import time
+from typing import Dict, Optional, Sequence
+
+SKELETONS_TOPIC = '/mvbayes/skeletons'
+STATE_NAMES = {0: 'tentative', 1: 'confirmed', 2: 'lost'}
+
+
+def stamp_seconds(stamp) -> float:
+    """builtin_interfaces/Time -> float seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def stamp_key(stamp) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds (exact dictionary key)."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def skeletons_to_record(msg, frame: Optional[int],
+                        states: Optional[Sequence[str]] = None) -> dict:
+    """Turn a TrackedSkeletonArray into the JSON Lines record (a dict)."""
+    names = list(msg.joint_names)
+    tracks = []
+    for skeleton in msg.skeletons:
+        if states is not None and STATE_NAMES.get(int(skeleton.state)) not in states:
+            continue
+        if len(skeleton.joints) != len(names) or len(skeleton.position_std) != len(names):
+            raise ValueError(f'track {skeleton.track_id}: {len(skeleton.joints)} joints and '
+                             f'{len(skeleton.position_std)} std for {len(names)} joint names')
+        valid = list(skeleton.joint_valid) or [True] * len(names)
+        joints, std = {}, {}
+        for name, point, spread, ok in zip(names, skeleton.joints, skeleton.position_std,
+                                           valid):
+            xyz = (float(point.x), float(point.y), float(point.z))
+            if not ok or not all(math.isfinite(v) for v in xyz):
+                continue
+            joints[name] = list(xyz)
+            std[name] = float(spread) if math.isfinite(spread) else None
+        tracks.append({'id': int(skeleton.track_id), 'joints': joints, 'std': std})
+    return {'frame': frame, 'stamp': stamp_seconds(msg.header.stamp), 'tracks': tracks}
+
+
+class FrameResolver:
+    """Maps output stamps to dataset frame numbers (see the module docstring)."""
+
+    def __init__(self, frame_rate: Optional[float] = None, frame_offset: int = 0):
+        self.frame_rate = frame_rate
+        self.frame_offset = int(frame_offset)
+        self.by_stamp: Dict[int, int] = {}
+
+    def add_frame_message(self, header):
+        """Remember a /dataset/frame Header (frame number in frame_id)."""
+        try:
+            self.by_stamp[stamp_key(header.stamp)] = int(header.frame_id)
+        except ValueError:
+            pass  # not a frame-number header: ignore it
+
+    def frame_of(self, stamp) -> Optional[int]:
+        """Return the frame number of a stamp, or None when unknown."""
+        key = stamp_key(stamp)
+        if key in self.by_stamp:
+            return self.by_stamp[key]
+        if self.frame_rate:
+            return int(round(stamp_seconds(stamp) * self.frame_rate)) + self.frame_offset
+        return None
+
+
+class Recorder:
+    """Subscribes to the skeletons and writes records; optional bag copy with rosbags."""
+
+    def __init__(self, node, output, topic: str = SKELETONS_TOPIC, bag=None,
+                 resolver: Optional[FrameResolver] = None, frame_topic: Optional[str] = None,
+                 states=None, timing=None):
+        from mvbayes_msgs.msg import TrackedSkeletonArray
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from std_msgs.msg import Header
+        self.node = node
+        self.output = open(output, 'w') if output else None
+        self.timing = open(timing, 'w') if timing else None
+        self.resolver = resolver or FrameResolver()
+        self.states = states
+        self.count = 0
+        self.last_received = None
+        self.bag_writer = None
+        if bag:
+            self._open_bag(bag, topic)
+        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        if frame_topic:
+            # Frame headers come from the replay at the same time as the camera messages, so
+            # they normally arrive before the tracker's output for that stamp.
+            node.create_subscription(Header, frame_topic, self.resolver.add_frame_message,
+                                     reliable)
+        node.create_subscription(TrackedSkeletonArray, topic, self._on_skeletons, reliable)
+
+    def _open_bag(self, bag, topic):
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        from ..data.bags import make_typestore
+        self.store = make_typestore()
+        self.bag_writer = Writer(Path(bag), version=9, storage_plugin=StoragePlugin.MCAP)
+        self.bag_writer.open()
+        self.bag_conn = self.bag_writer.add_connection(
+            topic, 'mvbayes_msgs/msg/TrackedSkeletonArray', typestore=self.store)
+
+    def _on_skeletons(self, msg):
+        from rclpy.serialization import serialize_message
+        received = time.time()
+        self.last_received = time.monotonic()
+        record = skeletons_to_record(msg, self.resolver.frame_of(msg.header.stamp), self.states)
+        if self.output is not None:
+            self.output.write(json.dumps(record) + '\n')
+            self.output.flush()
+        if self.timing is not None:
+            self.timing.write(json.dumps({'stamp': record['stamp'], 'received': received})
+                              + '\n')
+            self.timing.flush()
+        if self.bag_writer is not None:
+            self.bag_writer.write(self.bag_conn, stamp_key(msg.header.stamp),
+                                  serialize_message(msg))
+        self.count += 1
+
+    def close(self):
+        """Flush and close the outputs."""
+        for handle in (self.output, self.timing):
+            if handle is not None:
+                handle.close()
+        if self.bag_writer is not None:
+            self.bag_writer.close()
+            self.bag_writer = None
+
+
+def build_parser():
+    """Return the command line parser."""
+    parser = argparse.ArgumentParser(prog='record', description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--output', help='JSON Lines file to write')
+    parser.add_argument('--topic', default=SKELETONS_TOPIC)
+    parser.add_argument('--bag', help='also record the messages into this new MCAP bag')
+    parser.add_argument('--frame-topic', help='std_msgs/Header topic with frame numbers')
+    parser.add_argument('--frame-rate', type=float, help='frame = round(stamp * rate) + offset')
+    parser.add_argument('--frame-offset', type=int, default=0)
+    parser.add_argument('--states', nargs='*', choices=sorted(STATE_NAMES.values()),
+                        help='track states to write (default: all)')
+    parser.add_argument('--timing', help='write stamp and receive wall time per message')
+    parser.add_argument('--max-messages', type=int, default=0, help='stop after N (0: never)')
+    parser.add_argument('--idle-timeout', type=float, default=0.0,
+                        help='stop when no message came for this long after the first')
+    parser.add_argument('--timeout', type=float, default=0.0, help='stop after this long')
+    return parser
+
+
+def main(argv=None) -> int:
+    """Entry point: record until Ctrl-C, --max-messages, --idle-timeout or --timeout."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    args = build_parser().parse_args(argv)
+    if not args.output and not args.bag:
+        print('record: error: give --output and/or --bag', file=sys.stderr)
+        return 2
+    if args.bag and Path(args.bag).exists():
+        print(f'record: error: bag {args.bag} exists', file=sys.stderr)
+        return 2
+    rclpy.init()
+    node = rclpy.create_node('record')
+    recorder = None
+    try:
+        recorder = Recorder(node, args.output, args.topic, args.bag,
+                            FrameResolver(args.frame_rate, args.frame_offset), args.frame_topic,
+                            args.states, args.timing)
+        began = time.monotonic()
+        while rclpy.ok():
+            rclpy.spin_once(node, timeout_sec=0.1)
+            if args.max_messages and recorder.count >= args.max_messages:
+                break
+            now = time.monotonic()
+            if args.timeout and now - began > args.timeout:
+                break
+            if (args.idle_timeout and recorder.last_received is not None
+                    and now - recorder.last_received > args.idle_timeout):
+                break
+        return 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if recorder is not None:
+            recorder.close()
+            print(f'record: wrote {recorder.count} messages', file=sys.stderr)
+        node.destroy_node()
+        if rclpy.ok():
+            rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())
