@@ -25,7 +25,7 @@ class PoseGenerator(Protocol):
     """The generator g: samples of a new track from one, maybe incomplete, pose (Sec. 3.3)."""
 
     def sample(self, pose: torch.Tensor, visible: torch.Tensor, num_samples: int) -> torch.Tensor:
-        """Draw (num_samples, J, 3) from pose (J, 3); rows where visible (J,) is False are unknown."""
+        """Draw (num_samples, J, 3) around pose (J, 3); rows not `visible` (J,) are unknown."""
 
 
 class ConfidenceSubtractor(Protocol):
