@@ -202,6 +202,7 @@ class SyntheticFrame:
     candidates: List[List[np.ndarray]]  # per camera, per joint (n, 3) [u, v, score]
     owners: List[List[np.ndarray]]      # per camera, per joint (n,) person id, -1: false peak
     segments: List[List[np.ndarray]]    # per camera, per limb (m, 5) [ua, va, ub, vb, weight]
+    segment_owners: List[List[np.ndarray]]  # per camera, per limb (m,) person id
 
     def views_per_joint(self) -> np.ndarray:
         """Return (P, 14) how many cameras detected each joint."""
@@ -347,7 +348,7 @@ class SyntheticScene:
         limb_weights = rng.uniform(*noise.paf_range, (num_cams, len(people), NUM_LIMBS))
         dropped = rng.random(num_cams) < noise.camera_drop_rate
 
-        per_camera, candidates, owners, segments = [], [], [], []
+        per_camera, candidates, owners, segments, segment_owners = [], [], [], [], []
         limb_a = np.array([a for a, _ in LIMBS])
         limb_b = np.array([b for _, b in LIMBS])
         for cam in range(num_cams):
@@ -374,6 +375,8 @@ class SyntheticScene:
             candidates.append(cam_cands)
             owners.append(cam_owners)
             segments.append(cam_segs)
+            segment_owners.append([self.person_ids[people][both[:, limb]]
+                                   for limb in range(NUM_LIMBS)])
             if dropped[cam]:
                 per_camera.append(None)
                 continue
@@ -386,7 +389,7 @@ class SyntheticScene:
             per_camera[0] = PartFields(*self._empty_fields(0), cfg.stride)
         fields = FrameFields.stack(per_camera, stamp=t / cfg.fps)
         return SyntheticFrame(t, fields, self.person_ids[people], joints, visible, in_view,
-                              occluded, candidates, owners, segments)
+                              occluded, candidates, owners, segments, segment_owners)
 
     def _empty_fields(self, cam):
         rows, cols = render.field_shape(tuple(self.rig.image_sizes[cam]), self.config.stride)
@@ -429,7 +432,7 @@ class SyntheticScene:
 # Writer to the Shelf detection layout (OpenPose BODY_25 candidates + PAF score matrices)
 # --------------------------------------------------------------------------------------------
 
-# BODY_25 joint -> 14-joint index; 8 (MidHip) is the mean of the hips; the rest stay empty.
+# BODY_25 joint -> 14-joint index; 8 (MidHip) is the hip midpoint; the rest stay empty.
 BODY25_FROM_JOINTS14 = {0: _J['nose'], 1: _J['neck'], 2: _J['right_shoulder'],
                         3: _J['right_elbow'], 4: _J['right_wrist'], 5: _J['left_shoulder'],
                         6: _J['left_elbow'], 7: _J['left_wrist'], 9: _J['right_hip'],
@@ -440,26 +443,59 @@ BODY25_NUM_JOINTS = 25
 BODY25_LIMBS = ((1, 8), (9, 10), (10, 11), (8, 9), (8, 12), (12, 13), (13, 14), (1, 2), (2, 3),
                 (3, 4), (2, 17), (1, 5), (5, 6), (6, 7), (5, 18), (1, 0), (0, 15), (0, 16),
                 (15, 17), (16, 18), (14, 19), (19, 20), (14, 21), (11, 22), (22, 23), (11, 24))
+# Our neck-hip limbs run through MidHip in BODY_25: the MidHip-hip link carries their weight
+# and neck-MidHip is certain, so a reader composing the chain by max-min gets it back.
+_VIA_MID_HIP = {(BODY25_MID_HIP, 9): (_J['neck'], _J['right_hip']),
+                (BODY25_MID_HIP, 12): (_J['neck'], _J['left_hip'])}
 
 
-def _body25_candidates(frame: SyntheticFrame, cam: int):
-    """BODY_25 candidates (25 arrays (n, 3) in pixels) and their owners for one camera."""
+def _body25_detections(frame: SyntheticFrame, cam: int, mid_hip_uv: np.ndarray, image_size):
+    """One camera's BODY_25 candidates (25 arrays (n, 3), pixels) and PAF score matrices.
+
+    MidHip is emitted for every person with at least one detected hip: the mean of the two
+    hip detections, or the projected true hip midpoint when only one hip was detected.
+    """
     cands = [np.zeros((0, 3))] * BODY25_NUM_JOINTS
     owners = [np.zeros(0, int)] * BODY25_NUM_JOINTS
     for body25, ours in BODY25_FROM_JOINTS14.items():
-        cands[body25] = frame.candidates[cam][ours]
-        owners[body25] = frame.owners[cam][ours]
-    # MidHip of every person with both hips detected: mean position, lower score.
-    left, right = _J['left_hip'], _J['right_hip']
-    lo, ro = frame.owners[cam][left], frame.owners[cam][right]
-    common = np.intersect1d(lo[lo >= 0], ro[ro >= 0])
-    if len(common):
-        lc = frame.candidates[cam][left][np.searchsorted(lo[lo >= 0], common)]
-        rc = frame.candidates[cam][right][np.searchsorted(ro[ro >= 0], common)]
-        mid = 0.5 * (lc + rc)
-        mid[:, 2] = np.minimum(lc[:, 2], rc[:, 2])
-        cands[BODY25_MID_HIP], owners[BODY25_MID_HIP] = mid, common
-    return cands, owners
+        cands[body25], owners[body25] = frame.candidates[cam][ours], frame.owners[cam][ours]
+    hips = frame.visible[cam][:, [_J['left_hip'], _J['right_hip']]]
+    with_hip = hips.any(axis=1)
+    mid = np.column_stack([mid_hip_uv[with_hip], np.ones(with_hip.sum())])
+    for row, person in enumerate(np.nonzero(with_hip)[0]):
+        pid = frame.person_ids[person]
+        found = [frame.candidates[cam][j][frame.owners[cam][j] == pid]
+                 for j in (_J['left_hip'], _J['right_hip'])]
+        found = [f[0] for f in found if len(f)]
+        if len(found) == 2:
+            mid[row, :2] = 0.5 * (found[0][:2] + found[1][:2])
+        mid[row, 2] = min(f[2] for f in found)
+    mid[:, :2] = np.clip(mid[:, :2], 0.0, np.asarray(image_size, float) - 1.0)
+    cands[BODY25_MID_HIP] = mid
+    owners[BODY25_MID_HIP] = frame.person_ids[with_hip]
+
+    # Affinity of a candidate pair: the rendered limb weight where both belong to one person.
+    weight_of = {}
+    for limb, (a, b) in enumerate(LIMBS):
+        for pid, seg in zip(frame.segment_owners[cam][limb], frame.segments[cam][limb]):
+            weight_of[(a, b, int(pid))] = float(seg[4])
+    ours = dict(BODY25_FROM_JOINTS14)
+    pafs = []
+    for a, b in BODY25_LIMBS:
+        same = (owners[a][:, None] == owners[b][None, :]) & (owners[a][:, None] >= 0)
+        scores = np.zeros(same.shape)
+        for i, k in zip(*np.nonzero(same)):
+            pid = int(owners[a][i])
+            if (a, b) in _VIA_MID_HIP:
+                key = _VIA_MID_HIP[(a, b)] + (pid,)
+            elif a in ours and b in ours:
+                key = (ours[a], ours[b], pid)
+            else:  # neck-MidHip: certain whenever both exist
+                scores[i, k] = 1.0
+                continue
+            scores[i, k] = weight_of.get(key, 0.0)
+        pafs.append(scores)
+    return cands, pafs
 
 
 def write_detection_layout(scene: SyntheticScene, out_dir, frames: Optional[Sequence[int]] = None,
@@ -468,9 +504,10 @@ def write_detection_layout(scene: SyntheticScene, out_dir, frames: Optional[Sequ
 
     `calibration.json` (per camera K, RT, imgSize), `detections/<camera>.txt` with OpenPose
     BODY_25 candidates (normalised to [0, 1] by (width - 1, height - 1)) and per BODY_25 limb a
-    PAF score matrix between candidates: the limb's affinity weight where both candidates
-    belong to the same person and that limb was detected, else 0. With `write_ground_truth`,
-    `ground_truth.json` holds per frame the ids and 14-joint 3D positions of the people present.
+    PAF score matrix between candidates: the limb's rendered affinity where both candidates
+    belong to the same person and the limb was detected, else 0. Eyes, ears and feet stay
+    empty. With `write_ground_truth`, `ground_truth.json` holds per frame the ids and 14-joint
+    3D positions (metres) of the people present.
     """
     out_dir = Path(out_dir)
     (out_dir / 'detections').mkdir(parents=True, exist_ok=True)
@@ -481,51 +518,26 @@ def write_detection_layout(scene: SyntheticScene, out_dir, frames: Optional[Sequ
         calibration[cam.name] = {'K': cam.K.ravel().tolist(), 'RT': rt.ravel().tolist(),
                                  'imgSize': [int(cam.width), int(cam.height)]}
     (out_dir / 'calibration.json').write_text(json.dumps(calibration, indent=1))
-    lines = [[f'4\t{len(frames)}'] for _ in scene.rig.cameras]
+    lines = [[f'4\t{len(frames)}'] for _ in scene.rig.cameras]  # skeleton type 4: BODY_25
     ground_truth = []
-    limb_of_pair = {pair: i for i, pair in enumerate(LIMBS)}
     for t in frames:
         frame = scene.frame(t)
         ground_truth.append({'frame': int(t), 'ids': frame.person_ids.tolist(),
                              'joints': np.round(frame.joints, 5).tolist()})
+        mid_hip = 0.5 * (frame.joints[:, _J['left_hip']] + frame.joints[:, _J['right_hip']])
+        mid_hip_uv, _ = scene.rig.project(mid_hip)
         for cam_index, cam in enumerate(scene.rig.cameras):
-            cands, owners = _body25_candidates(frame, cam_index)
+            cands, pafs = _body25_detections(frame, cam_index, mid_hip_uv[cam_index],
+                                             (cam.width, cam.height))
             out = lines[cam_index]
             scale = np.array([cam.width - 1, cam.height - 1, 1.0])
-            for joint in range(BODY25_NUM_JOINTS):
-                block = (cands[joint] / scale).T if len(cands[joint]) else np.zeros((3, 0))
-                out.append(str(len(cands[joint])))
-                out.extend(' '.join(f'{v:.6f}' for v in row) for row in block)
-            weights = _limb_weights(frame, cam_index, limb_of_pair)
-            for a, b in BODY25_LIMBS:
-                score = (owners[a][:, None] == owners[b][None, :]) & (owners[a][:, None] >= 0)
-                value = np.zeros(score.shape)
-                for i, j in zip(*np.nonzero(score)):
-                    value[i, j] = weights.get((a, b, int(owners[a][i])), 1.0)
-                out.extend(' '.join(f'{v:.6f}' for v in row) for row in value)
+            for joint in cands:
+                out.append(str(len(joint)))
+                out.extend(' '.join(f'{v:.7f}' for v in row) for row in (joint / scale).T)
+            for scores in pafs:
+                out.extend(' '.join(f'{v:.6f}' for v in row) for row in scores)
     for cam_index, cam in enumerate(scene.rig.cameras):
-        (out_dir / 'detections' / f'{cam.name}.txt').write_text('\n'.join(lines[cam_index])
-                                                                + '\n')
+        text = '\n'.join(lines[cam_index]) + '\n'
+        (out_dir / 'detections' / f'{cam.name}.txt').write_text(text)
     if write_ground_truth:
         (out_dir / 'ground_truth.json').write_text(json.dumps(ground_truth))
-
-
-def _limb_weights(frame: SyntheticFrame, cam: int, limb_of_pair) -> dict:
-    """Map (BODY_25 a, BODY_25 b, person id) -> the PAF weight rendered for that limb."""
-    ours_of = dict(BODY25_FROM_JOINTS14)
-    weights = {}
-    for a, b in BODY25_LIMBS:
-        if a not in ours_of or b not in ours_of:
-            continue
-        pair = (ours_of[a], ours_of[b])
-        limb = limb_of_pair.get(pair, limb_of_pair.get(pair[::-1]))
-        if limb is None:
-            continue
-        segs = frame.segments[cam][limb]
-        la, lb = LIMBS[limb]
-        # Owners of a limb's segments: the people who have both of its joints detected.
-        owners = np.intersect1d(frame.owners[cam][la], frame.owners[cam][lb])
-        owners = owners[owners >= 0]
-        for owner, seg in zip(owners, segs):
-            weights[(a, b, int(owner))] = float(seg[4])
-    return weights
