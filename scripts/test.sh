@@ -8,4 +8,5 @@ cd "$ROOT"
 bash scripts/setup.sh
 # shellcheck disable=SC1091
 source scripts/env.sh
-python -m pytest mvbayes_ros/test -q -p no:cacheprovider "$@"
+# A test module that fails to import must not hide the results of all the others.
+python -m pytest mvbayes_ros/test -q -p no:cacheprovider --continue-on-collection-errors "$@"
