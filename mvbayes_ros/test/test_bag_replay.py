@@ -1,0 +1,147 @@
+"""Replay and record as separate processes over DDS, on small hand-made bags."""
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+
+from mvbayes_ros.core.skeleton import JOINT_NAMES
+from mvbayes_ros.data import bags
+import numpy as np
+import pytest
+
+pytest.importorskip('mvbayes_msgs.msg', reason='needs the colcon-built mvbayes_msgs '
+                    '(source scripts/env.sh)')
+
+PACKAGE_SOURCE_DIR = Path(__file__).resolve().parents[1]
+TOPIC = '/mvbayes/skeletons'
+
+
+def _env():
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join([str(PACKAGE_SOURCE_DIR), env.get('PYTHONPATH', '')])
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def _skeleton_array(store, stamp_ns, tracks):
+    types = store.types
+    header = bags.MessageFactory(store).header(stamp_ns, 'world')
+    skeletons = []
+    for track_id, offset in tracks:
+        points = [types['geometry_msgs/msg/Point'](x=float(offset + j), y=0.5, z=1.0)
+                  for j in range(len(JOINT_NAMES))]
+        valid = [True] * len(JOINT_NAMES)
+        valid[-1] = False  # the nose is invalid: must be left out of the record
+        skeletons.append(types['mvbayes_msgs/msg/TrackedSkeleton'](
+            track_id=track_id, state=1, age=3, frames_unobserved=0, score=2.5, joints=points,
+            position_std=np.full(len(JOINT_NAMES), 0.02, np.float32),
+            joint_confidence=np.ones(len(JOINT_NAMES), np.float32),
+            joint_valid=np.array(valid, bool)))
+    return types['mvbayes_msgs/msg/TrackedSkeletonArray'](
+        header=header, joint_names=list(JOINT_NAMES), skeletons=skeletons)
+
+
+def _write_bag(path, storage, frames=(300, 301, 302, 303, 304)):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    store = bags.make_typestore()
+    plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
+    with Writer(path, version=9, storage_plugin=plugin) as writer:
+        conn = writer.add_connection(TOPIC, 'mvbayes_msgs/msg/TrackedSkeletonArray',
+                                     typestore=store)
+        for frame in frames:
+            stamp = bags.frame_stamp_ns(frame, 25.0)
+            msg = _skeleton_array(store, stamp, [(7, 0.0), (9, 10.0)] if frame % 2 else [(7, 0)])
+            writer.write(conn, stamp, store.serialize_cdr(
+                msg, 'mvbayes_msgs/msg/TrackedSkeletonArray'))
+
+
+def _run_pipeline(tmp_path, bag, replay_args, record_args, expected):
+    out = tmp_path / 'tracks.jsonl'
+    recorder = subprocess.Popen(
+        [sys.executable, '-m', 'mvbayes_ros.ros.exporter', '--output', str(out),
+         '--max-messages', str(expected), '--timeout', '40'] + record_args,
+        env=_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        replay = subprocess.run(
+            [sys.executable, '-m', 'mvbayes_ros.ros.replay', str(bag),
+             '--wait-for-subscribers', '1', '--wait-topics', TOPIC, '--wait-timeout', '30',
+             '--publish-log', str(tmp_path / 'published.jsonl')] + replay_args,
+            env=_env(), capture_output=True, text=True, timeout=60)
+        assert replay.returncode == 0, replay.stdout + replay.stderr
+        recorder.wait(timeout=45)
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+    assert recorder.returncode == 0, recorder.stdout.read()
+    return [json.loads(line) for line in out.read_text().splitlines()]
+
+
+def test_skeletons_to_record_format():
+    from mvbayes_ros.ros.exporter import FrameResolver, skeletons_to_record
+    from rclpy.serialization import deserialize_message, serialize_message
+    from mvbayes_msgs.msg import TrackedSkeletonArray
+    store = bags.make_typestore()
+    raw = bytes(store.serialize_cdr(_skeleton_array(store, 12_040_000_000, [(4, 1.0)]),
+                                    'mvbayes_msgs/msg/TrackedSkeletonArray'))
+    msg = deserialize_message(raw, TrackedSkeletonArray)
+    # rclpy's bytes decode again with rosbags to the same message (padding bytes may differ).
+    again = store.deserialize_cdr(serialize_message(msg), 'mvbayes_msgs/msg/TrackedSkeletonArray')
+    assert again.skeletons[0].track_id == 4 and again.header.stamp.nanosec == 40_000_000
+    resolver = FrameResolver(frame_rate=25.0)
+    record = skeletons_to_record(msg, resolver.frame_of(msg.header.stamp))
+    assert record['frame'] == 301 and record['stamp'] == pytest.approx(12.04)
+    track = record['tracks'][0]
+    assert track['id'] == 4
+    assert list(track['joints']) == list(JOINT_NAMES[:-1])  # invalid nose left out
+    assert track['joints']['left_hip'] == [1.0, 0.5, 1.0]
+    assert track['std']['neck'] == pytest.approx(0.02)
+    assert skeletons_to_record(msg, None, states=['lost'])['tracks'] == []
+    json.dumps(record)  # plain JSON types only
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_replay_to_record_over_dds(tmp_path, storage):
+    bag = tmp_path / 'bag'
+    _write_bag(bag, storage)
+    records = _run_pipeline(tmp_path, bag, [], ['--frame-rate', '25'], expected=5)
+    assert [r['frame'] for r in records] == [300, 301, 302, 303, 304]
+    assert [[t['id'] for t in r['tracks']] for r in records] == [[7], [7, 9], [7], [7, 9], [7]]
+    assert records[1]['tracks'][1]['joints']['left_knee'] == [11.0, 0.5, 1.0]
+    published = [json.loads(line) for line in (tmp_path / 'published.jsonl').open()]
+    times = np.array([p['published'] for p in published])
+    # Original timing: 25 Hz, i.e. 40 ms between frames.
+    np.testing.assert_allclose(np.diff(times), 0.04, atol=0.02)
+
+
+def test_replay_rate_and_offsets(tmp_path):
+    bag = tmp_path / 'bag'
+    _write_bag(bag, 'mcap', frames=range(300, 306))
+    began = time.monotonic()
+    records = _run_pipeline(tmp_path, bag, ['--rate', '0.5', '--start', '0.04', '--end', '0.12'],
+                            [], expected=3)
+    assert time.monotonic() - began > 0.16  # three frames 40 ms apart at half speed
+    assert [r['frame'] for r in records] == [None, None, None]  # no frame source given
+    assert [r['stamp'] for r in records] == pytest.approx([12.04, 12.08, 12.12])
+    published = [json.loads(line) for line in (tmp_path / 'published.jsonl').open()]
+    np.testing.assert_allclose(np.diff([p['published'] for p in published]), 0.08, atol=0.03)
+
+
+def test_frame_resolver_prefers_the_frame_topic():
+    from builtin_interfaces.msg import Time
+    from mvbayes_ros.ros.exporter import FrameResolver
+    from std_msgs.msg import Header
+    resolver = FrameResolver(frame_rate=25.0, frame_offset=1000)
+    resolver.add_frame_message(Header(stamp=Time(sec=12, nanosec=0), frame_id='17'))
+    resolver.add_frame_message(Header(stamp=Time(sec=13, nanosec=0), frame_id='cam0'))
+    assert resolver.frame_of(Time(sec=12, nanosec=0)) == 17
+    assert resolver.frame_of(Time(sec=12, nanosec=40_000_000)) == 1301
+    assert FrameResolver().frame_of(Time(sec=12, nanosec=0)) is None
+
+
+def test_replay_bad_bag(tmp_path):
+    result = subprocess.run([sys.executable, '-m', 'mvbayes_ros.ros.replay',
+                             str(tmp_path / 'missing')], env=_env(), capture_output=True,
+                            text=True, timeout=30)
+    assert result.returncode == 2 and 'cannot open bag' in result.stderr
