@@ -1,8 +1,9 @@
 """Tracking benchmark on the synthetic studio: CLEAR MOT per joint and person-level figures.
 
 The scene (defaults: 4 cameras, 6 people, 300 frames) has people entering and leaving at random
-times, crowded into a small floor so that they occlude each other, with detector-like noise
-(jitter, misses, false peaks). The tracker runs twice on the same frames: with tracking, and
+times, crowded onto a small floor and seen from head height so that they occlude each other,
+spells in which only one camera sees a person, and detector-like noise (jitter, misses, false
+peaks). The tracker runs twice on the same frames: with tracking, and
 frame by frame with only pose initialisation (`tracking=False`, the paper's ablation). Both are
 scored with `evaluation.mot` (nose, wrists, ankles within 10 cm; people within 0.2 m mean joint
 distance); the goal is a mean MOTA of at least 0.90 and at most one person ID switch per 1000
@@ -29,16 +30,35 @@ GOAL_SWITCHES_PER_1000 = 1.0
 
 
 def make_scene(num_people: int = 6, num_cameras: int = 4, num_frames: int = 300,
-               seed: int = 0, half_side: float = 1.5) -> SyntheticScene:
-    """Build the crowded studio: small floor, people coming and going, occlusion and noise."""
-    rig = make_ring_rig(num_cameras, radius=half_side + 3.0, image_size=(1032, 776))
+               seed: int = 0, half_side: float = 1.3, hide_events: int = 2,
+               hide_frames: int = 15) -> SyntheticScene:
+    """Build the crowded studio: small floor, people coming and going, occlusion and noise.
+
+    Cameras are at head height (1.8 m), so people hide each other more than from above. On
+    top of that, every person has `hide_events` spells of `hide_frames` frames in which all
+    cameras but one lose them (as behind furniture): initialisation alone cannot triangulate
+    from a single view, tracking has to carry them through.
+    """
+    rig = make_ring_rig(num_cameras, radius=half_side + 3.0, height=1.8,
+                        image_size=(1032, 776))
     noise = NoiseConfig(jitter_px=2.0, miss_rate=0.05, false_peaks=0.3, score_range=(0.6, 1.0),
-                        paf_range=(0.6, 1.0), occlusion=True)
+                        paf_range=(0.6, 1.0), occlusion=True, occlusion_scale=1.2)
     config = SceneConfig(num_people=num_people, num_frames=num_frames,
                          volume=((-half_side, half_side), (-half_side, half_side)),
                          min_separation=0.5, enter_exit=True,
                          min_presence=min(60, num_frames), noise=noise)
-    return SyntheticScene(rig, config, seed=seed)
+    scene = SyntheticScene(rig, config, seed=seed)
+    rng = np.random.default_rng([seed, 0x41DE])
+    for person, (enter, leave) in enumerate(scene.presence):
+        for _ in range(hide_events):
+            if leave - enter <= hide_frames + 10:
+                break
+            # Not in the first frames of a stay, so that the person has been found first.
+            start = int(rng.integers(enter + 10, leave - hide_frames + 1))
+            seeing = int(rng.integers(num_cameras))
+            scene.hide(person, [c for c in range(num_cameras) if c != seeing],
+                       range(start, start + hide_frames))
+    return scene
 
 
 def run_tracker(scene: SyntheticScene, params: dict, confirmed_only: bool = False):
@@ -88,6 +108,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--people', type=int, default=6)
     parser.add_argument('--cameras', type=int, default=4)
     parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--hide-events', type=int, default=2,
+                        help='spells per person seen by one camera only (15 frames each)')
     parser.add_argument('--param', action='append', default=[], metavar='KEY=VALUE',
                         help='tracker parameter override (JSON value), repeatable')
     parser.add_argument('--confirmed-only', action='store_true',
@@ -100,7 +122,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = parser.parse_args(argv)
     params = _parse_params(args.param)
 
-    scene = make_scene(args.people, args.cameras, args.frames, args.seed)
+    scene = make_scene(args.people, args.cameras, args.frames, args.seed,
+                       hide_events=args.hide_events)
     truth, stats = scene_statistics(scene)
     print(f'scene: {args.cameras} cameras, {args.people} people, {args.frames} frames, '
           f'{stats["person_frames"]} person-frames, {stats["entries"]} entries, '
