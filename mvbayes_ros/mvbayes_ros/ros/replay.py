@@ -19,6 +19,10 @@ topics best effort, the sensor-data convention), whereas a best-effort publisher
 reach a reliable subscriber. `--best-effort` publishes best effort instead (true sensor-data
 behaviour: messages may drop under load).
 
+`--step-topic T` plays in lock step instead: after the messages of one stamp it waits (up to
+`--step-timeout`) for a message with that header stamp on T (e.g. the tracker's output), so a
+consumer slower than real time still gets every frame; `--rate` still caps the speed.
+
 `--wait-for-subscribers N` holds playback until every topic whose name matches
 `--wait-topics` (default: part_fields topics) has at least N subscribers, so a pipeline started
 at the same time sees the first frame. `--publish-log PATH` writes a JSON line per bag log time
@@ -51,6 +55,33 @@ def resolve_message_type(type_name: str):
         return getattr(module, name)
     except AttributeError as err:
         raise ValueError(f'{package}.{kind} has no message {name!r}') from err
+
+
+class StepWaiter:
+    """Lock-step helper: waits until a message stamped like the last frame comes back."""
+
+    def __init__(self, node, topic: str, type_name: str, timeout: float):
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        self.node = node
+        self.timeout = float(timeout)
+        self.seen = set()
+        self.timeouts = 0
+        node.create_subscription(resolve_message_type(type_name), topic, self._on_message,
+                                 QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+
+    def _on_message(self, msg):
+        stamp = msg.header.stamp
+        self.seen.add(int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec))
+
+    def __call__(self, log_time_ns: int):
+        """Spin until the answer for log_time_ns arrived or the timeout passed."""
+        import rclpy
+        deadline = time.monotonic() + self.timeout
+        while log_time_ns not in self.seen and time.monotonic() < deadline and rclpy.ok():
+            rclpy.spin_once(self.node, timeout_sec=0.01)
+        if log_time_ns not in self.seen:
+            self.timeouts += 1
+        self.seen.discard(log_time_ns)
 
 
 class BagPlayer:
@@ -109,8 +140,13 @@ class BagPlayer:
             spin(0.05)
         return False
 
-    def play_once(self, publish_log=None, should_stop=lambda: False) -> int:
-        """Play [first, last] once in real time scaled by rate; return messages published."""
+    def play_once(self, publish_log=None, should_stop=lambda: False, step=None) -> int:
+        """Play [first, last] once in real time scaled by rate; return messages published.
+
+        step: optional callable(log_time_ns) run after the last message of every log time
+        (lock-step playback: it waits for the consumer's answer). Time spent in it shifts the
+        schedule of the following messages instead of being made up for.
+        """
         began = time.monotonic()
         sent = 0
         group_stamp, group_time = None, None
@@ -119,6 +155,10 @@ class BagPlayer:
         for conn, log_time, raw in messages:
             if should_stop():
                 break
+            if step is not None and group_stamp is not None and log_time != group_stamp:
+                waited = time.monotonic()
+                step(group_stamp)
+                began += time.monotonic() - waited
             delay = began + (log_time - self.first) / 1e9 / self.rate - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
@@ -132,6 +172,8 @@ class BagPlayer:
                 group_stamp, group_time = log_time, now
         if publish_log is not None and group_stamp is not None:
             _log_line(publish_log, group_stamp, group_time)
+        if step is not None and group_stamp is not None:
+            step(group_stamp)
         return sent
 
     def close(self):
@@ -162,6 +204,10 @@ def build_parser():
     parser.add_argument('--delay', type=float, default=0.0,
                         help='seconds to sleep after discovery before the first message')
     parser.add_argument('--publish-log', help='write the publish time of every stamp here')
+    parser.add_argument('--step-topic', help='lock-step: after each stamp, wait for a message '
+                        'with that header stamp on this topic')
+    parser.add_argument('--step-type', default='mvbayes_msgs/msg/TrackedSkeletonArray')
+    parser.add_argument('--step-timeout', type=float, default=10.0, metavar='SECONDS')
     return parser
 
 
@@ -189,13 +235,18 @@ def main(argv=None) -> int:
                 node.get_logger().error(f'no {args.wait_for_subscribers} subscribers on '
                                         f'{args.wait_topics} after {args.wait_timeout} s')
                 return 3
+        step = (StepWaiter(node, args.step_topic, args.step_type, args.step_timeout)
+                if args.step_topic else None)
         if args.delay > 0:
             time.sleep(args.delay)
         while True:
             began = time.monotonic()
-            sent = player.play_once(log, should_stop=lambda: not rclpy.ok())
+            sent = player.play_once(log, should_stop=lambda: not rclpy.ok(), step=step)
             node.get_logger().info(f'published {sent} messages from {bag} in '
                                    f'{time.monotonic() - began:.1f} s')
+            if step is not None and step.timeouts:
+                node.get_logger().warning(f'{step.timeouts} frames got no answer on '
+                                          f'{args.step_topic} within {args.step_timeout} s')
             if not args.loop or not rclpy.ok():
                 break
         # Give the middleware a moment to flush reliable traffic before the node goes away.
