@@ -33,7 +33,7 @@ def _skeleton_array(store, stamp_ns, tracks):
         points = [types['geometry_msgs/msg/Point'](x=float(offset + j), y=0.5, z=1.0)
                   for j in range(len(JOINT_NAMES))]
         valid = [True] * len(JOINT_NAMES)
-        valid[-1] = False  # the nose is invalid: must be left out of the record
+        valid[-1] = False  # the nose is flagged invalid
         skeletons.append(types['mvbayes_msgs/msg/TrackedSkeleton'](
             track_id=track_id, state=1, age=3, frames_unobserved=0, score=2.5, joints=points,
             position_std=np.full(len(JOINT_NAMES), 0.02, np.float32),
@@ -94,7 +94,9 @@ def test_skeletons_to_record_format():
     assert record['frame'] == 301 and record['stamp'] == pytest.approx(12.04)
     track = record['tracks'][0]
     assert track['id'] == 4
-    assert list(track['joints']) == list(JOINT_NAMES[:-1])  # invalid nose left out
+    assert list(track['joints']) == list(JOINT_NAMES)  # every finite joint by default
+    valid_only = skeletons_to_record(msg, None, valid_only=True)['tracks'][0]
+    assert list(valid_only['joints']) == list(valid_only['std']) == list(JOINT_NAMES[:-1])
     assert track['joints']['left_hip'] == [1.0, 0.5, 1.0]
     assert track['std']['neck'] == pytest.approx(0.02)
     assert skeletons_to_record(msg, None, states=['lost'])['tracks'] == []

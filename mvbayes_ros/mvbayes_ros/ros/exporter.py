@@ -9,9 +9,11 @@ One line per received mvbayes_msgs/TrackedSkeletonArray:
      "tracks": [{"id": <int>, "joints": {"<joint name>": [x, y, z], ...},
                  "std": {"<joint name>": <metres>, ...}}]}
 
-Joint names are the message's (left_hip ... nose for the 14-joint model); joints the tracker
-marks invalid (joint_valid false) or non-finite are left out of both `joints` and `std` (JSON
-has no NaN). `--states` limits the tracks written (default: all states).
+Joint names are the message's (left_hip ... nose for the 14-joint model). Every joint with a
+finite position is written, also those the tracker flags invalid (joint_valid false: low part
+confidence, the position is the filter's prediction), as the evaluation protocols score every
+joint; `--valid-only` leaves the invalid ones out. Non-finite joints are always left out of
+both `joints` and `std` (JSON has no NaN). `--states` limits the tracks written (default all).
 
 Frame number of a message, first match wins:
 - `--frame-topic T` (std_msgs/Header, dataset frame number in frame_id, as `convert_dataset`
@@ -46,8 +48,8 @@ def stamp_key(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
-def skeletons_to_record(msg, frame: Optional[int],
-                        states: Optional[Sequence[str]] = None) -> dict:
+def skeletons_to_record(msg, frame: Optional[int], states: Optional[Sequence[str]] = None,
+                        valid_only: bool = False) -> dict:
     """Turn a TrackedSkeletonArray into the JSON Lines record (a dict)."""
     names = list(msg.joint_names)
     tracks = []
@@ -62,7 +64,7 @@ def skeletons_to_record(msg, frame: Optional[int],
         for name, point, spread, ok in zip(names, skeleton.joints, skeleton.position_std,
                                            valid):
             xyz = (float(point.x), float(point.y), float(point.z))
-            if not ok or not all(math.isfinite(v) for v in xyz):
+            if (valid_only and not ok) or not all(math.isfinite(v) for v in xyz):
                 continue
             joints[name] = list(xyz)
             std[name] = float(spread) if math.isfinite(spread) else None
@@ -100,7 +102,7 @@ class Recorder:
 
     def __init__(self, node, output, topic: str = SKELETONS_TOPIC, bag=None,
                  resolver: Optional[FrameResolver] = None, frame_topic: Optional[str] = None,
-                 states=None, timing=None):
+                 states=None, timing=None, valid_only: bool = False):
         from mvbayes_msgs.msg import TrackedSkeletonArray
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from std_msgs.msg import Header
@@ -109,6 +111,7 @@ class Recorder:
         self.timing = open(timing, 'w') if timing else None
         self.resolver = resolver or FrameResolver()
         self.states = states
+        self.valid_only = valid_only
         self.count = 0
         self.last_received = None
         self.bag_writer = None
@@ -135,7 +138,8 @@ class Recorder:
         from rclpy.serialization import serialize_message
         received = time.time()
         self.last_received = time.monotonic()
-        record = skeletons_to_record(msg, self.resolver.frame_of(msg.header.stamp), self.states)
+        record = skeletons_to_record(msg, self.resolver.frame_of(msg.header.stamp), self.states,
+                                     self.valid_only)
         if self.output is not None:
             self.output.write(json.dumps(record) + '\n')
             self.output.flush()
@@ -170,6 +174,8 @@ def build_parser():
     parser.add_argument('--frame-offset', type=int, default=0)
     parser.add_argument('--states', nargs='*', choices=sorted(STATE_NAMES.values()),
                         help='track states to write (default: all)')
+    parser.add_argument('--valid-only', action='store_true',
+                        help='leave out joints the tracker flags invalid')
     parser.add_argument('--timing', help='write stamp and receive wall time per message')
     parser.add_argument('--max-messages', type=int, default=0, help='stop after N (0: never)')
     parser.add_argument('--idle-timeout', type=float, default=0.0,
@@ -195,7 +201,7 @@ def main(argv=None) -> int:
     try:
         recorder = Recorder(node, args.output, args.topic, args.bag,
                             FrameResolver(args.frame_rate, args.frame_offset), args.frame_topic,
-                            args.states, args.timing)
+                            args.states, args.timing, args.valid_only)
         began = time.monotonic()
         while rclpy.ok():
             rclpy.spin_once(node, timeout_sec=0.1)
