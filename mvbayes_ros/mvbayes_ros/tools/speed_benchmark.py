@@ -22,6 +22,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 import torch
 
+from ..core.build import build_tracker
 from ..data.synthetic import make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene
 
 PEOPLE = (1, 2, 4, 8, 16)
@@ -33,20 +34,7 @@ STRIDE = 8
 
 
 def make_tracker(rig, params: Optional[dict] = None):
-    """Build the tracker the node uses, from a parameter dict (defaults when empty).
-
-    Falls back to the non-learned models when `core.build` is not available.
-    """
-    try:
-        from ..core.build import build_tracker
-    except ImportError:
-        from ..core.generation import GaussianPoseGenerator
-        from ..core.motion import GaussianMotion
-        from ..core.subtraction import AnalyticSubtractor
-        from ..core.tracker import Tracker, TrackerConfig
-        config = TrackerConfig(**dict(params or {}))
-        return Tracker(rig, config, GaussianMotion(), GaussianPoseGenerator(),
-                       AnalyticSubtractor(config.subtraction_radius_px))
+    """Build the tracker the node uses, from a parameter dict (defaults when empty)."""
     return build_tracker(rig, dict(params or {}))
 
 
