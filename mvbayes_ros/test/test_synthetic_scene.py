@@ -127,6 +127,16 @@ def test_entering_and_leaving(rig):
     assert np.all(stays >= 20) and np.all(random.presence[:, 1] <= 100)
 
 
+def test_empty_frames_have_only_false_peaks(rig):
+    noise = NoiseConfig.realistic()
+    nobody = SyntheticScene(rig, SceneConfig(num_people=0, num_frames=2, noise=noise)).frame(1)
+    assert nobody.joints.shape == (0, NUM_JOINTS, 3) and nobody.visible.shape == (4, 0, 14)
+    assert nobody.visible.dtype == bool and not nobody.fields.paf.any()
+    clean = SyntheticScene(rig, SceneConfig(num_people=2, num_frames=4, presence=[(2, 4)] * 2))
+    frame = clean.frame(1)
+    assert len(frame.person_ids) == 0 and not frame.fields.conf.any()
+
+
 def test_people_keep_apart(rig):
     scene = SyntheticScene(rig, SceneConfig(num_people=4, num_frames=60), seed=4)
     j = JOINT_INDEX

@@ -338,7 +338,7 @@ class SyntheticScene:
         in_view = self.rig.in_image(uv) & (depth > 0.1)
         occluded = self._occlusion(joints, uv, depth) & in_view if noise.occlusion \
             else np.zeros_like(in_view)
-        hidden = self._hidden[:, people, t][..., None] if len(people) else False
+        hidden = self._hidden[:, people, t][..., None]  # scripted, per (camera, person)
         missed = rng.random(in_view.shape) < noise.miss_rate
         visible = in_view & ~occluded & ~missed & ~hidden
         uv_noisy = uv + rng.normal(0.0, noise.jitter_px, uv.shape) if noise.jitter_px > 0 else uv
