@@ -34,7 +34,7 @@ OpenPose's, and the tracker observes OpenPose (BODY_25/COCO) part fields:
 
 Subject split (by subject, never by frame): train S1 S6 S7 S8 S9, validation S5, test S11.
 """
-from typing import Dict, Iterable, List, Sequence
+from typing import Dict, Iterable, List, Optional, Sequence
 
 import numpy as np
 import torch
@@ -89,8 +89,12 @@ def resample(sequence: np.ndarray, fps_in: float, fps_out: float = FPS) -> np.nd
     return (1 - weight) * sequence[lower] + weight * sequence[upper]
 
 
-def load_positions(path: str) -> Dict[str, np.ndarray]:
-    """Read a positions file into {"group/name": (frames, 14, 3) float32} at 25 fps."""
+def load_positions(path: str, groups: Optional[Iterable[str]] = None) -> Dict[str, np.ndarray]:
+    """Read a positions file into {"group/name": (frames, 14, 3) float32} at 25 fps.
+
+    groups: read only the sequences of these groups (subjects); default all.
+    """
+    groups = None if groups is None else set(groups)
     try:
         archive = np.load(path, allow_pickle=False)
     except FileNotFoundError:
@@ -113,7 +117,7 @@ def load_positions(path: str) -> Dict[str, np.ndarray]:
                 f'Human3.6M joints {H36M_JOINT_NAMES}; got {names}')
         sequences = {}
         for key in archive.files:
-            if key in _RESERVED_KEYS:
+            if key in _RESERVED_KEYS or (groups is not None and sequence_group(key) not in groups):
                 continue
             array = archive[key]
             if array.ndim != 3 or array.shape[1:] != (len(names), 3):
@@ -124,7 +128,8 @@ def load_positions(path: str) -> Dict[str, np.ndarray]:
                 raise ValueError(f'{path}: sequence {key!r} contains NaN or inf')
             sequences[key] = resample(convert(array), fps)
     if not sequences:
-        raise ValueError(f'{path}: positions file holds no sequences')
+        raise ValueError(f'{path}: positions file holds no sequences'
+                         + ('' if groups is None else f' of groups {sorted(groups)}'))
     return sequences
 
 

@@ -88,7 +88,7 @@ class LearnedPoseGenerator:
 
     @torch.no_grad()
     def sample(self, pose: torch.Tensor, visible: torch.Tensor, num_samples: int) -> torch.Tensor:
-        """Draw (n, 14, 3) samples for pose (14, 3), ignoring joints where visible (14,) is False."""
+        """Draw (n, 14, 3) samples for pose (14, 3); joints where visible is False are ignored."""
         if pose.shape != (NUM_JOINTS, 3) or visible.shape != (NUM_JOINTS,):
             raise ValueError(f'need pose ({NUM_JOINTS}, 3) and visible ({NUM_JOINTS},), got '
                              f'{tuple(pose.shape)} and {tuple(visible.shape)}')

@@ -56,7 +56,7 @@ class _Data:
         self.args = args
         if kind == 'subtraction':
             return
-        sequences = mocap.load_positions(args.data)
+        sequences = mocap.load_positions(args.data, set(args.train_groups) | set(args.val_groups))
         self.train = mocap.select(sequences, args.train_groups)
         self.val = mocap.select(sequences, args.val_groups)
         length = args.warmup + args.free_steps + 1 if kind == 'motion' else 1
@@ -104,7 +104,7 @@ def train(kind, args):
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, T_max=args.steps)
     rng = np.random.default_rng(args.seed)
     generator = torch.Generator().manual_seed(args.seed)
-    step, history = 0, []
+    step, history, running = 0, [], None
     if args.resume and os.path.exists(checkpoint_path):
         saved = torch.load(checkpoint_path, weights_only=False)
         if saved['hparams'] != network.hparams or saved['steps'] != args.steps:
@@ -116,7 +116,7 @@ def train(kind, args):
         schedule.load_state_dict(saved['schedule'])
         rng.bit_generator.state = saved['numpy_rng']
         generator.set_state(saved['torch_rng'])
-        step, history = saved['step'], saved['history']
+        step, history, running = saved['step'], saved['history'], saved['running']
         print(f'resumed {name} from step {step}', file=sys.stderr)
     data = _Data(kind, args)
     network.train()
@@ -124,7 +124,8 @@ def train(kind, args):
     progress = tqdm(total=args.steps, initial=step, desc=f'train {name}', unit='step',
                     disable=args.quiet)
     running = None
-    while step < args.steps:
+    stop = args.steps if args.stop_after is None else min(args.steps, args.stop_after)
+    while step < stop:
         loss = _loss(kind, network, data.batch(rng, generator), args, generator)
         optimiser.zero_grad()
         loss.backward()
@@ -137,14 +138,18 @@ def train(kind, args):
             history.append((step, running))
             progress.set_postfix(loss=f'{running:.3g}')
         progress.update(1)
-        if step % args.checkpoint_every == 0 or step == args.steps:
+        if step % args.checkpoint_every == 0 or step == stop:
             torch.save({'hparams': network.hparams, 'steps': args.steps, 'step': step,
                         'state_dict': network.state_dict(),
                         'optimiser': optimiser.state_dict(), 'schedule': schedule.state_dict(),
                         'numpy_rng': rng.bit_generator.state, 'torch_rng': generator.get_state(),
-                        'history': history}, checkpoint_path + '.tmp')
+                        'history': history, 'running': running}, checkpoint_path + '.tmp')
             os.replace(checkpoint_path + '.tmp', checkpoint_path)
     progress.close()
+    if step < args.steps:
+        print(f'stopped {name} at step {step} of {args.steps}; continue with --resume',
+              file=sys.stderr)
+        return network, None
     metrics = evaluate(kind, network, args, data)
     training = {'steps': args.steps, 'batch': args.batch, 'lr': args.lr, 'seed': args.seed,
                 'seconds_this_run': round(time.time() - started, 1),
@@ -181,6 +186,8 @@ def parser() -> argparse.ArgumentParser:
     top.add_argument('--crop', type=int, default=16, help='subtraction: crop size (cells)')
     top.add_argument('--levels', type=int, default=2, help='subtraction: stride-2 stages')
     top.add_argument('--checkpoint-every', type=int, default=500)
+    top.add_argument('--stop-after', type=int,
+                     help='stop (with a checkpoint) after this many steps; --resume continues')
     top.add_argument('--threads', type=int, default=1, help='torch CPU threads')
     top.add_argument('--quiet', action='store_true', help='no progress bar')
     return top
