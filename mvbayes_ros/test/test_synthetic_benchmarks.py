@@ -4,6 +4,7 @@ import json
 from mvbayes_ros.tools import speed_benchmark, tracking_benchmark
 import numpy as np
 import pytest
+import torch
 
 # The non-learned models: these tests check the benchmarks, not the shipped weights.
 FALLBACK_MODELS = ['--param', 'motion_model="gaussian"', '--param', 'pose_generator="gaussian"']
@@ -24,6 +25,29 @@ def test_person_slope_is_the_least_squares_line():
     assert fit['slope_high'] > 2 * fit['slope_low']
 
 
+def test_arithmetic_floor_counts_weights_and_lookups():
+    class Wrapper:
+        def __init__(self):
+            self.network = torch.nn.Linear(42, 10)  # 430 weights
+
+    class Config:
+        num_samples, paf_samples, refine_samples, refinement = 100, 10, 50, True
+
+    class FakeTracker:
+        motion, config = Wrapper(), Config()
+
+    assert speed_benchmark.module_parameters(Wrapper()) == 430
+    assert speed_benchmark.module_parameters(object()) == 0
+    floor = speed_benchmark.arithmetic_floor(FakeTracker(), 2, 5,
+                                             {'gflops': 1.0, 'ns_per_lookup': 1.0})
+    samples = 2 * 100
+    assert floor['motion_gflop'] == pytest.approx(2 * 430 * samples / 1e9)
+    assert floor['lookups'] == samples * 5 * (14 + 2 * 14 * 10) + samples * 5 * 14 * 50
+    assert floor['floor_ms'] == pytest.approx(floor['motion_ms'] + floor['lookup_ms'])
+    rates = speed_benchmark.measure_throughput(repeats=1)
+    assert rates['gflops'] > 0 and rates['ns_per_lookup'] > 0
+
+
 def test_studio_grows_with_the_crowd():
     small, large = speed_benchmark.studio_layout(4), speed_benchmark.studio_layout(16)
     assert large[0] > small[0] and large[1] > large[0]
@@ -42,6 +66,7 @@ def test_speed_benchmark_runs_and_writes_json(tmp_path, capsys):
     for record in records:
         assert {'people', 'cameras', 'samples', 'median_ms', 'stage_ms'} <= set(record)
         assert record['median_ms'] > 0 and record['samples'] > 0
+        assert record['floor']['floor_ms'] > 0
         assert all(v >= 0 for v in record['stage_ms'].values())
     out = capsys.readouterr().out
     assert 'cores' in out and 'ms per additional person' in out

@@ -5,7 +5,8 @@ part fields at stride 8, detector-like noise) is rendered frame by frame, outsid
 window, and the tracker built at its default settings steps through it; the first frames, in
 which everybody is initialised, are a warm-up and not timed. Printed: the median per-frame time
 of predict + update + initialise, split by stage (`tracker.last_stage_ms`), the number of tracks
-alive, the machine's core count and, per camera count, the least-squares per-additional-person
+alive, an arithmetic floor (motion-model FLOPs and bilinear lookups at this machine's measured
+rates), the machine's core count and, per camera count, the least-squares per-additional-person
 slope and how linear it stays.
 
     speed_benchmark [--quick] [--json PATH] [--people 1 2 4] [--cameras 5] [--param key=value]
@@ -23,6 +24,7 @@ import numpy as np
 import torch
 
 from ..core.build import build_tracker
+from ..core.skeleton import NUM_JOINTS, NUM_LIMBS
 from ..data.synthetic import make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene
 
 PEOPLE = (1, 2, 4, 8, 16)
@@ -55,7 +57,8 @@ def make_scene(num_people: int, num_cameras: int, num_frames: int, seed: int = 0
 
 
 def run_setting(num_people: int, num_cameras: int, frames: int = 30, warmup: int = 5,
-                params: Optional[dict] = None, seed: int = 0) -> dict:
+                params: Optional[dict] = None, seed: int = 0,
+                throughput: Optional[dict] = None) -> dict:
     """Time `frames` tracker steps after `warmup` untimed ones; return the JSON record."""
     rig, scene = make_scene(num_people, num_cameras, warmup + frames, seed)
     tracker = make_tracker(rig, params)
@@ -73,13 +76,66 @@ def run_setting(num_people: int, num_cameras: int, frames: int = 30, warmup: int
         tracks.append(len(estimates))
         for name, value in (getattr(tracker, 'last_stage_ms', None) or {}).items():
             stages.setdefault(name, []).append(float(value))
-    config = getattr(tracker, 'config', None)
-    return {'people': num_people, 'cameras': num_cameras,
-            'samples': int(getattr(config, 'num_samples', 0)),
-            'median_ms': statistics.median(totals),
-            'stage_ms': {name: statistics.median(values) for name, values in stages.items()},
-            'p90_ms': float(np.percentile(totals, 90)), 'frames': len(totals),
-            'median_tracks': statistics.median(tracks)}
+    record = {'people': num_people, 'cameras': num_cameras,
+              'samples': int(tracker.config.num_samples),
+              'median_ms': statistics.median(totals),
+              'stage_ms': {name: statistics.median(values) for name, values in stages.items()},
+              'p90_ms': float(np.percentile(totals, 90)), 'frames': len(totals),
+              'median_tracks': statistics.median(tracks)}
+    if throughput is not None:
+        record['floor'] = arithmetic_floor(tracker, num_people, num_cameras, throughput)
+    return record
+
+
+def module_parameters(model) -> int:
+    """Count the weights of the torch modules a model is or wraps (0 for non-learned ones)."""
+    if isinstance(model, torch.nn.Module):
+        return sum(p.numel() for p in model.parameters())
+    members = vars(model).values() if hasattr(model, '__dict__') else ()
+    return sum(module_parameters(m) for m in members if isinstance(m, torch.nn.Module))
+
+
+def measure_throughput(repeats: int = 5) -> dict:
+    """Measure this machine's dense GEMM rate and bilinear lookup cost (single process)."""
+    weights = torch.randn(256, 1024)
+    batch = torch.randn(2048, 256)
+    planes = torch.rand(5 * 14, 1, 97, 129)
+    grid = torch.rand(5 * 14, 1, 4096, 2) * 2 - 1
+
+    def best_time(work):
+        work()  # first call allocates
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            work()
+            times.append(time.perf_counter() - start)
+        return min(times)
+
+    with torch.no_grad():
+        gemm = best_time(lambda: batch @ weights)
+        lookup = best_time(lambda: torch.nn.functional.grid_sample(
+            planes, grid, mode='bilinear', align_corners=True))
+    return {'gflops': 2 * batch.shape[0] * weights.numel() / gemm / 1e9,
+            'ns_per_lookup': 1e9 * lookup / grid[..., 0].numel()}
+
+
+def arithmetic_floor(tracker, num_people: int, num_cameras: int, throughput: dict) -> dict:
+    """Lower bound on the per-frame time from the work the filter must do at least.
+
+    Motion: 2 FLOPs per model weight and sample (dense layers and GRU cells). Lookups: per
+    sample and camera, the 14 joint confidences and the PAF line integrals (2 channels at
+    `paf_samples` points per limb); refinement adds the joint confidences of every candidate.
+    Initialisation and Python overhead are not counted.
+    """
+    cfg = tracker.config
+    samples = num_people * cfg.num_samples
+    motion_flops = 2.0 * module_parameters(tracker.motion) * samples
+    update = samples * num_cameras * (NUM_JOINTS + 2 * NUM_LIMBS * cfg.paf_samples)
+    refine = samples * num_cameras * NUM_JOINTS * cfg.refine_samples if cfg.refinement else 0
+    motion_ms = motion_flops / (throughput['gflops'] * 1e9) * 1e3
+    lookup_ms = (update + refine) * throughput['ns_per_lookup'] * 1e-6
+    return {'motion_gflop': motion_flops / 1e9, 'lookups': int(update + refine),
+            'motion_ms': motion_ms, 'lookup_ms': lookup_ms, 'floor_ms': motion_ms + lookup_ms}
 
 
 def person_slope(records: Sequence[dict], num_cameras: int) -> Optional[dict]:
@@ -121,14 +177,15 @@ def format_table(records: Sequence[dict]) -> str:
     stage_names = []
     for record in records:
         stage_names += [s for s in record['stage_ms'] if s not in stage_names]
-    head = f'{"people":>6}{"cams":>5}{"samples":>8}{"median":>9}{"p90":>8}{"tracks":>7}  ' + \
-        ''.join(f'{name:>11}' for name in stage_names)
+    head = f'{"people":>6}{"cams":>5}{"samples":>8}{"median":>9}{"p90":>8}{"floor":>8}' \
+        f'{"tracks":>7}  ' + ''.join(f'{name:>11}' for name in stage_names)
     lines = [head + '   (ms)']
     for r in records:
         stages = ''.join(f'{r["stage_ms"].get(name, float("nan")):>11.1f}'
                          for name in stage_names)
+        floor = r.get('floor', {}).get('floor_ms', float('nan'))
         lines.append(f'{r["people"]:>6}{r["cameras"]:>5}{r["samples"]:>8}{r["median_ms"]:>9.1f}'
-                     f'{r["p90_ms"]:>8.1f}{r["median_tracks"]:>7.1f}  {stages}')
+                     f'{r["p90_ms"]:>8.1f}{floor:>8.1f}{r["median_tracks"]:>7.1f}  {stages}')
     return '\n'.join(lines)
 
 
@@ -172,14 +229,20 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
           f'{info["torch"]} with {info["torch_threads"]} threads, python {info["python"]}')
     print(f'images {IMAGE_SIZE[0]}x{IMAGE_SIZE[1]}, stride {STRIDE}, {frames} timed frames '
           f'after {args.warmup} warm-up frames per setting')
+    throughput = measure_throughput()
+    print(f'arithmetic floor from measured rates: {throughput["gflops"]:.1f} GFLOP/s dense, '
+          f'{throughput["ns_per_lookup"]:.2f} ns per bilinear lookup')
     records = []
     for num_cameras in cameras:
         for num_people in people:
             record = run_setting(num_people, num_cameras, frames, args.warmup, params,
-                                 args.seed)
+                                 args.seed, throughput)
             records.append(record)
+            floor = record['floor']
             print(f'  {num_people:>2} people, {num_cameras} cameras: '
-                  f'{record["median_ms"]:.1f} ms', flush=True)
+                  f'{record["median_ms"]:.1f} ms (floor {floor["floor_ms"]:.1f} ms: motion '
+                  f'{floor["motion_gflop"]:.2f} GFLOP, {floor["lookups"] / 1e6:.1f} M lookups)',
+                  flush=True)
     print(format_table(records))
     slopes = [s for s in (person_slope(records, c) for c in cameras) if s is not None]
     for s in slopes:
