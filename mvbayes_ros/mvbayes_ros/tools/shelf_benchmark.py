@@ -221,17 +221,28 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
                                stderr=subprocess.STDOUT)
     record = subprocess.Popen(record_cmd, env=env, stdout=logs['record'],
                               stderr=subprocess.STDOUT)
+    replay = None
     try:
-        replay = subprocess.run(replay_cmd, env=env, stdout=logs['replay'],
-                                stderr=subprocess.STDOUT, timeout=args.timeout)
+        replay = subprocess.Popen(replay_cmd, env=env, stdout=logs['replay'],
+                                  stderr=subprocess.STDOUT)
+        # Watch all three: a child that dies early (bad parameters, missing weights) ends the
+        # run at once with its log instead of a timeout.
+        while replay.poll() is None:
+            for name, child in (('tracker node', tracker), ('recorder', record)):
+                if child.poll() is not None:
+                    log_path = logs['tracker' if child is tracker else 'record'].name
+                    raise RuntimeError(f'{name} exited with {child.returncode}:\n'
+                                       f'{_tail(log_path)}\n(full log: {log_path})')
+            if time.monotonic() - began > args.timeout:
+                raise RuntimeError(f'run timed out after {args.timeout} s')
+            time.sleep(0.2)
         if replay.returncode != 0:
-            raise RuntimeError(f'replay failed (exit {replay.returncode}); see '
-                               f'{logs["replay"].name}')
-        if tracker.poll() is not None:
-            raise RuntimeError(f'tracker node exited with {tracker.returncode}; see '
-                               f'{logs["tracker"].name}')
+            raise RuntimeError(f'replay failed (exit {replay.returncode}):\n'
+                               f'{_tail(logs["replay"].name)}')
         time.sleep(args.drain)  # answers still on their way (real-time mode)
     finally:
+        if replay is not None:
+            _stop(replay)
         _stop(record)
         _stop(tracker)
         for handle in logs.values():
@@ -241,6 +252,13 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
         raise RuntimeError(f'the recorder wrote nothing; see {workdir / out.stem}.record.log')
     latencies = _join_latency(publish_log, timing)
     return _finish_run(seed, out, latencies, wall, args)
+
+
+def _tail(path, lines: int = 8) -> str:
+    try:
+        return '\n'.join(Path(path).read_text(errors='replace').splitlines()[-lines:])
+    except OSError:
+        return ''
 
 
 def _join_latency(publish_log: Path, timing: Path) -> np.ndarray:
