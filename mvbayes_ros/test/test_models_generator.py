@@ -92,3 +92,22 @@ def test_tiny_training_lowers_completion_error():
     assert after['generator_missing_joint_mm']['3'] < \
         0.7 * before['generator_missing_joint_mm']['3']
     assert set(after) >= {'generator_mm', 'generator_spread_mm'}
+
+
+def test_generator_is_yaw_equivariant():
+    """Hips (or shoulders) set the heading, so turning the input turns the samples."""
+    network = _network()
+    pose = torch.randn(NUM_JOINTS, 3)
+    angle = torch.tensor(0.7)
+    turn = torch.tensor([[torch.cos(angle), -torch.sin(angle), 0.0],
+                         [torch.sin(angle), torch.cos(angle), 0.0], [0.0, 0.0, 1.0]])
+    for hidden in ([], [0, 3]):  # all visible; a hip missing -> shoulders set the heading
+        visible = torch.ones(NUM_JOINTS, dtype=torch.bool)
+        visible[hidden] = False
+
+        def draw(p):
+            generator = torch.Generator().manual_seed(0)
+            return LearnedPoseGenerator(network, generator=generator).sample(p, visible, 6)
+
+        torch.testing.assert_close(draw(pose @ turn.T), draw(pose) @ turn.T, atol=1e-5,
+                                   rtol=0)

@@ -107,9 +107,9 @@ def test_training_command_is_reproducible_and_resumes(tmp_path):
     for key, value in full['state_dict'].items():
         torch.testing.assert_close(cut['state_dict'][key], value, rtol=0, atol=0)
     assert set(full['metrics']['generator_mm']) == {'0', '3', '6'}
+    longer = common[:2] + ['40'] + common[3:]
     with pytest.raises(ValueError, match='was written with'):
-        train.main(common[:2] + ['40'] + common[3:] + ['--out', str(tmp_path / 'cut'),
-                                                        '--resume'])
+        train.main(longer + ['--out', str(tmp_path / 'cut'), '--resume'])
 
 
 def test_training_command_motion_and_subtraction_run(tmp_path):

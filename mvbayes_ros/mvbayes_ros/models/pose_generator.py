@@ -5,7 +5,12 @@ Input: the 14 joints centred on the mean of the visible joints (missing joints z
 dropout (active at inference), then a linear layer to 42. The output is a residual to the
 centred input (zero for missing joints), so visible joints stay near their observation and
 missing ones are filled in; repeated forward passes with fresh dropout masks give the spread of
-the track's initial samples. No yaw normalisation: training rotates poses by random yaws.
+the track's initial samples.
+
+Unlike the authors' network (2048 units, no rotation handling) the centred input is first
+turned about z so that the left-to-right hip vector (or, with a hip missing, the shoulder
+vector) points along +x, as in Eq. 3-4, and the output is turned back. A small network then
+does not have to learn rotation equivariance; training still applies random yaws.
 """
 from typing import Dict, Optional, Sequence
 
@@ -15,9 +20,11 @@ from torch import nn
 import torch.nn.functional as F
 
 from .layers import mc_dropout
-from ..core.skeleton import NUM_JOINTS
+from ..core.skeleton import JOINT_INDEX, LEFT_HIP, NUM_JOINTS, RIGHT_HIP
 
 POSE_DIM = NUM_JOINTS * 3
+LEFT_SHOULDER = JOINT_INDEX['left_shoulder']
+RIGHT_SHOULDER = JOINT_INDEX['right_shoulder']
 
 
 class PoseGeneratorNet(nn.Module):
@@ -50,10 +57,13 @@ class PoseGeneratorNet(nn.Module):
             raise ValueError('the pose generator needs at least one visible joint per pose')
         centre = (poses * flags).sum(1, keepdim=True) / count
         centred = torch.where(flags > 0, poses - centre, torch.zeros_like(poses))
+        rotation = heading_rotation(centred, visible)
+        centred = centred @ rotation.transpose(-1, -2)
         x = torch.cat((centred.flatten(1), flags.flatten(1)), 1)
         for layer in self.hidden:
             x = mc_dropout(F.relu(layer(x)), self.dropout, generator, stochastic)
-        return centred + self.output(x).view(-1, NUM_JOINTS, 3) + centre
+        completed = centred + self.output(x).view(-1, NUM_JOINTS, 3)
+        return completed @ rotation + centre
 
     def completion_loss(self, poses: torch.Tensor, max_missing: int, input_noise: float,
                         generator: Optional[torch.Generator] = None, huber_delta: float = 0.02):
@@ -61,6 +71,26 @@ class PoseGeneratorNet(nn.Module):
         visible = random_visibility(poses.shape[0], max_missing, generator)
         noisy = poses + input_noise * torch.randn(poses.shape, generator=generator)
         return F.huber_loss(self(noisy, visible, generator), poses, delta=huber_delta)
+
+
+def heading_rotation(poses: torch.Tensor, visible: torch.Tensor) -> torch.Tensor:
+    """Rotations (B, 3, 3) about z putting the hip (else shoulder) vector of poses on +x.
+
+    Identity where neither pair is fully visible.
+    """
+    visible = visible.bool()
+    hips = poses[:, RIGHT_HIP] - poses[:, LEFT_HIP]
+    shoulders = poses[:, RIGHT_SHOULDER] - poses[:, LEFT_SHOULDER]
+    use_hips = (visible[:, LEFT_HIP] & visible[:, RIGHT_HIP]).unsqueeze(-1)
+    use_shoulders = (visible[:, LEFT_SHOULDER] & visible[:, RIGHT_SHOULDER]).unsqueeze(-1)
+    vector = torch.where(use_hips, hips, torch.where(use_shoulders, shoulders,
+                                                     torch.zeros_like(hips)))
+    # A zero vector gives atan2(0, 0) = 0: the identity.
+    theta = torch.atan2(vector[:, 1], vector[:, 0])
+    cos, sin = torch.cos(theta), torch.sin(theta)
+    zero, one = torch.zeros_like(cos), torch.ones_like(cos)
+    return torch.stack((torch.stack((cos, sin, zero), -1), torch.stack((-sin, cos, zero), -1),
+                        torch.stack((zero, zero, one), -1)), -2)
 
 
 def random_visibility(batch: int, max_missing: int, generator: Optional[torch.Generator],

@@ -26,10 +26,13 @@ from .subtraction_net import evaluate_subtraction, SubtractionNet, synthetic_bat
 
 FILE_NAMES = {'motion': 'motion_gru', 'generator': 'pose_generator',
               'subtraction': 'subtraction'}
-DEFAULTS = {  # steps, width, dropout, batch, learning rate
-    'motion': {'steps': 6000, 'width': 128, 'dropout': 0.5, 'batch': 64, 'lr': 1e-3},
-    'generator': {'steps': 6000, 'width': 256, 'dropout': 0.5, 'batch': 256, 'lr': 1e-3},
-    'subtraction': {'steps': 3000, 'width': 8, 'dropout': 0.0, 'batch': 64, 'lr': 2e-3},
+DEFAULTS = {  # per model; command-line options override them
+    'motion': {'steps': 6000, 'width': 128, 'dropout': 0.5, 'batch': 64, 'lr': 1e-3,
+               'huber_delta': 0.02},
+    'generator': {'steps': 6000, 'width': 256, 'dropout': 0.5, 'batch': 256, 'lr': 1e-3,
+                  'huber_delta': 0.05},
+    'subtraction': {'steps': 3000, 'width': 8, 'dropout': 0.0, 'batch': 64, 'lr': 2e-3,
+                    'huber_delta': 0.0},
 }
 
 
@@ -72,9 +75,11 @@ class _Data:
 
 def _loss(kind, network, data, args, generator):
     if kind == 'motion':
-        return network.rollout_loss(data, args.warmup, args.input_noise, generator)
+        return network.rollout_loss(data, args.warmup, args.input_noise, generator,
+                                    args.huber_delta)
     if kind == 'generator':
-        return network.completion_loss(data, args.max_missing, args.input_noise, generator)
+        return network.completion_loss(data, args.max_missing, args.input_noise, generator,
+                                       args.huber_delta)
     conf, mask, target = data
     return network.loss(conf, mask, target)
 
@@ -152,6 +157,7 @@ def train(kind, args):
         return network, None
     metrics = evaluate(kind, network, args, data)
     training = {'steps': args.steps, 'batch': args.batch, 'lr': args.lr, 'seed': args.seed,
+                'huber_delta': args.huber_delta, 'input_noise': args.input_noise,
                 'seconds_this_run': round(time.time() - started, 1),
                 'final_loss': running, 'loss_history': history[-20:]}
     if kind != 'subtraction':
@@ -171,6 +177,7 @@ def parser() -> argparse.ArgumentParser:
     top.add_argument('--dropout', type=float, help='MC-dropout probability (motion, generator)')
     top.add_argument('--batch', type=int, help='batch size (default per model)')
     top.add_argument('--lr', type=float, help='Adam learning rate (default per model)')
+    top.add_argument('--huber-delta', type=float, help='Huber loss threshold (m)')
     top.add_argument('--seed', type=int, default=0)
     top.add_argument('--out', default='models_out', help='output directory')
     top.add_argument('--resume', action='store_true', help='continue from <out>/<model>.ckpt')
@@ -197,7 +204,7 @@ def main(argv=None):
     """Entry point of the train_models console script."""
     args = parser().parse_args(argv)
     kinds = ('motion', 'generator', 'subtraction') if args.model == 'all' else (args.model,)
-    given = {k: getattr(args, k) for k in ('steps', 'width', 'dropout', 'batch', 'lr')}
+    given = {k: getattr(args, k) for k in DEFAULTS['motion']}
     results = {}
     for kind in kinds:
         for key, value in DEFAULTS[kind].items():

@@ -46,7 +46,7 @@ def shelf_model_joints(gt_joints: np.ndarray) -> np.ndarray:
 
 def evaluate_on_shelf(subtractors, root=DEFAULT_SHELF, frame_step=10, num_samples=100,
                       noise_m=0.03, match_px=20.0, seed=0):
-    """Removed / kept peak fractions of each subtractor on maps rendered from Shelf detections.
+    """Measure removed / kept peaks of each subtractor on maps rendered from Shelf detections.
 
     For every scored frame and camera the detections are rendered (data/render.py); each
     annotated actor in turn is removed using a sample cloud around its ground truth. A
