@@ -10,15 +10,16 @@ import torch
 
 from .cameras import CameraRig
 from .generation import GaussianPoseGenerator
-from .motion import GaussianMotion, ZeroVelocityMotion
+from .motion import ConstantVelocityMotion, GaussianMotion, ZeroVelocityMotion
 from .subtraction import AnalyticSubtractor
 from .tracker import Tracker, TrackerConfig
 
 MODEL_PARAMETERS = {
     'motion_model': ('gru', "prediction model: 'gru' (learned, MC dropout), 'zero_velocity' or "
-                            "'gaussian' (the paper's ablations)"),
+                            "'gaussian' (the paper's ablations), 'constant_velocity'"),
     'motion_model_path': ('', 'GRU weights file; empty: the shipped weights'),
-    'gaussian_motion_std': (0.02, "per-joint std in metres of the 'gaussian' motion model"),
+    'gaussian_motion_std': (0.02, "per-joint std in metres of the 'gaussian' and "
+                                  "'constant_velocity' motion models"),
     'pose_generator': ('learned', "generator g of new tracks: 'learned' (dropout network) or "
                                   "'gaussian' (template completion + Gaussian noise)"),
     'pose_generator_path': ('', 'generator weights file; empty: the shipped weights'),
@@ -26,12 +27,12 @@ MODEL_PARAMETERS = {
                                "samples) or 'learned' (the subtraction network)"),
     'subtraction_model_path': ('', 'subtraction-network weights file; empty: the shipped weights'),
     'device': ('cpu', "torch device, e.g. 'cpu' or 'cuda:0'"),
-    'num_threads': (0, 'torch intra-op threads; 0 keeps torch\'s default'),
+    'num_threads': (0, "torch intra-op threads; 0 keeps torch's default"),
     'seed': (0, 'random seed; the same seed and input give the same tracks'),
 }
 
 CHOICES = {
-    'motion_model': ('gru', 'zero_velocity', 'gaussian'),
+    'motion_model': ('gru', 'zero_velocity', 'gaussian', 'constant_velocity'),
     'pose_generator': ('learned', 'gaussian'),
     'subtractor': ('analytic', 'learned'),
 }
@@ -69,6 +70,8 @@ def _models(params, config, device):
         motion = load_motion_model(params['motion_model_path'] or None, device)
     elif params['motion_model'] == 'gaussian':
         motion = GaussianMotion(float(params['gaussian_motion_std']))
+    elif params['motion_model'] == 'constant_velocity':
+        motion = ConstantVelocityMotion(float(params['gaussian_motion_std']))
     else:
         motion = ZeroVelocityMotion()
     if params['pose_generator'] == 'learned':

@@ -41,6 +41,11 @@ class TrackerConfig:
     """Gaussian candidates per joint and sample in refinement (paper timing: 50; authors 100)."""
     joint_std: float = 0.03
     """Standard deviation in metres of the refinement candidates (authors: 0.03)."""
+    joint_std_wide: float = 0.10
+    """Std in metres of the wide refinement candidates that catch fast limbs (e.g. a swing foot
+    moves 10-15 cm per frame at 25 Hz, beyond the reach of joint_std)."""
+    refine_wide_fraction: float = 0.2
+    """Fraction of the refinement candidates drawn with joint_std_wide (0: the paper's search)."""
     tracking: bool = True
     """Off: forget all tracks every frame, i.e. only pose initialisation (ablation)."""
     peak_threshold: float = 0.3
@@ -57,6 +62,8 @@ class TrackerConfig:
     """Minimum number of joints of a new pose candidate (authors: 5)."""
     pose_distance_threshold: float = 0.3
     """A candidate closer than this (mean joint distance, m) to a track is not a new person."""
+    reseed_margin: float = 1.0
+    """A candidate near a track restarts that track (same ID) when it scores this much more."""
     trigger_threshold: float = 2.0
     """Minimum track score (log10 of Eq. 7 over the no-support floor) to start a track."""
     kill_threshold: float = 0.5
@@ -123,7 +130,10 @@ class _Track:
     observed_frames: int = 0
     frames_unobserved: int = 0
     score: float = 0.0
+    reseeds: int = 0
     mean: np.ndarray = field(default=None)
+    spread: np.ndarray = field(default=None)
+    confidence: np.ndarray = field(default=None)
 
 
 class Tracker:
@@ -233,8 +243,12 @@ class Tracker:
         """
         cfg = self.config
         s = samples.shape[0]
-        offsets = cfg.joint_std * torch.randn((cfg.refine_samples + 1, NUM_JOINTS, 3),
-                                              generator=self.rng, device=self.device)
+        offsets = torch.randn((cfg.refine_samples + 1, NUM_JOINTS, 3), generator=self.rng,
+                              device=self.device)
+        wide = int(round(cfg.refine_wide_fraction * cfg.refine_samples))
+        scale = torch.full((cfg.refine_samples + 1, 1, 1), cfg.joint_std, device=self.device)
+        scale[len(scale) - wide:] = cfg.joint_std_wide
+        offsets = offsets * scale
         offsets[0] = 0.0                                            # candidate 0: no move
         score = self._pair_log_confidence(obs, samples, offsets, obs.groups[group_of_sample])
         best = score.argmax(2)                                      # (S, J)
@@ -348,10 +362,20 @@ class Tracker:
                 peak_filter = functools.partial(self.subtractor.suppress_peaks,
                                                 joints_uv_list=uvs, stride=obs.stride)
             candidates = [c for c in self.initialiser.candidates(obs, conf, peak_filter)
-                          if c.score >= cfg.trigger_threshold and not self._near_track(c)]
-            if not candidates:
+                          if c.score >= cfg.trigger_threshold]
+            track = None
+            for candidate in candidates:
+                near = self._nearest_track(candidate)
+                if near is None:
+                    track = self._start_track(obs, candidate)
+                    break
+                if candidate.score > near.score + cfg.reseed_margin:
+                    # The filter has drifted off a person whose peaks are still here: restart
+                    # it from the candidate, keeping its identity.
+                    track = self._start_track(obs, candidate, reuse=near)
+                    break
+            if track is None:
                 return
-            track = self._start_track(obs, candidates[0])
             removed.append(track.samples)
             if not peaks_only:
                 conf = self._subtract(obs, conf, [track.samples])
@@ -365,14 +389,26 @@ class Tracker:
             conf = self.subtractor.subtract(conf, uv, obs.stride)
         return conf
 
-    def _near_track(self, candidate) -> bool:
-        return any(_mean_joint_distance(candidate.joints, t.mean, candidate.visible)
-                   < self.config.pose_distance_threshold for t in self.tracks)
+    def _nearest_track(self, candidate) -> Optional[_Track]:
+        """Return the track closer than pose_distance_threshold to a candidate, if any."""
+        best, best_distance = None, self.config.pose_distance_threshold
+        for track in self.tracks:
+            distance = _mean_joint_distance(candidate.joints, track.mean, candidate.visible)
+            if distance < best_distance:
+                best, best_distance = track, distance
+        return best
 
-    def _start_track(self, obs: FrameObservation, candidate) -> _Track:
+    def _start_track(self, obs: FrameObservation, candidate, reuse: _Track = None) -> _Track:
         pose = torch.as_tensor(candidate.joints, dtype=torch.float32, device=self.device)
         visible = torch.as_tensor(candidate.visible, device=self.device)
         samples = self.generator.sample(pose, visible, self.config.num_samples)
+        if reuse is not None:
+            track = reuse
+            track.samples, track.state = samples, self.motion.initial_state(samples)
+            track.frames_unobserved = 0
+            self._estimate_single(obs, track)
+            track.reseeds += 1
+            return track
         track = _Track(self._next_id, samples, self.motion.initial_state(samples))
         self._next_id += 1
         self.tracks.append(track)
@@ -386,7 +422,7 @@ class Tracker:
             self._estimate(obs)
         finally:
             self.tracks = tracks
-        track.observed_frames = 1
+        track.observed_frames += 1
 
 
 def _slots_per_camera(pairs: torch.Tensor, num_cameras: int):

@@ -1,0 +1,157 @@
+"""The tracker end to end on synthetic scenes with known truth (non-learned models)."""
+from mvbayes_ros.core.build import build_tracker
+from mvbayes_ros.core.fields import FrameFields
+from mvbayes_ros.core.observation import FrameObservation
+from mvbayes_ros.core.tracker import TrackerConfig
+from mvbayes_ros.data.synthetic import make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene
+import numpy as np
+import pytest
+import torch
+
+FAST = {'num_samples': 100, 'refine_samples': 20, 'motion_model': 'constant_velocity',
+        'pose_generator': 'gaussian', 'subtractor': 'analytic'}
+
+
+def _scene(num_people=3, frames=20, seed=0, cameras=5, **kwargs):
+    rig = make_ring_rig(cameras)
+    return rig, SyntheticScene(rig, SceneConfig(num_people=num_people, num_frames=frames,
+                                                **kwargs), seed=seed)
+
+
+def _errors(estimates, truth):
+    """Mean joint error (m) of the nearest estimate for every true person."""
+    return [min(np.linalg.norm(e.joints - gt, axis=1).mean() for e in estimates)
+            for gt in truth]
+
+
+def test_initialisation_finds_everyone_in_a_clean_frame():
+    rig, scene = _scene(num_people=4, frames=1)
+    tracker = build_tracker(rig, FAST)
+    frame = scene.frame(0)
+    estimates = tracker.step(frame.fields)
+    assert len(estimates) == 4
+    assert max(_errors(estimates, frame.joints)) < 0.03
+
+
+def test_no_one_in_an_empty_or_noise_only_frame():
+    rig, scene = _scene(num_people=0, frames=3,
+                        noise=NoiseConfig(false_peaks=2.0, false_peak_score=(0.4, 0.9)))
+    tracker = build_tracker(rig, FAST)
+    for t in range(3):
+        assert tracker.step(scene.frame(t).fields) == []
+
+
+def test_refinement_moves_a_perturbed_joint_back():
+    rig, scene = _scene(num_people=1, frames=1)
+    tracker = build_tracker(rig, {**FAST, 'refine_samples': 50})
+    frame = scene.frame(0)
+    truth = torch.as_tensor(frame.joints[0], dtype=torch.float32)
+    samples = truth[None].repeat(100, 1, 1)
+    samples[:, 8] += torch.tensor([0.04, -0.03, 0.02])          # left wrist off by 5.4 cm
+    obs = FrameObservation(frame.fields, tracker.torch_rig, tracker.device, eps=0.1)
+    groups = torch.arange(len(obs.groups)).repeat_interleave(10)
+    refined = samples
+    for _ in range(3):
+        refined = tracker._refine(obs, refined, groups)
+    before = (samples[:, 8] - truth[8]).norm(dim=-1).mean()
+    after = (refined[:, 8] - truth[8]).norm(dim=-1).mean()
+    assert after < 0.5 * before
+    # Joints that were right stay right.
+    assert (refined[:, 0] - truth[0]).norm(dim=-1).mean() < 0.02
+
+
+def test_tracks_are_stable_and_accurate_with_noise():
+    rig, scene = _scene(num_people=3, frames=25, seed=2, noise=NoiseConfig.realistic())
+    tracker = build_tracker(rig, FAST)
+    ids = None
+    errors = []
+    for t in range(len(scene)):
+        frame = scene.frame(t)
+        estimates = [e for e in tracker.step(frame.fields) if e.state != 'lost']
+        errors += _errors(estimates, frame.joints)
+        if t >= 2:
+            current = sorted(e.track_id for e in estimates)
+            ids = ids or current
+            assert current == ids
+    assert np.mean(errors) < 0.05
+    assert len(ids) == 3
+
+
+def test_person_seen_by_one_camera_keeps_track_and_id():
+    rig, scene = _scene(num_people=2, frames=30, seed=3)
+    scene.hide(0, cameras=[1, 2, 3, 4], frames=range(10, 20))
+    tracker = build_tracker(rig, FAST)
+    owner = {}
+    for t in range(len(scene)):
+        frame = scene.frame(t)
+        estimates = tracker.step(frame.fields)
+        for pid, gt in zip(frame.person_ids, frame.joints):
+            best = min(estimates, key=lambda e: np.linalg.norm(e.joints - gt, axis=1).mean())
+            assert np.linalg.norm(best.joints - gt, axis=1).mean() < 0.25, (t, pid)
+            owner.setdefault(pid, set()).add(best.track_id)
+    assert all(len(tracks) == 1 for tracks in owner.values()), owner
+    assert len(set().union(*owner.values())) == 2
+
+
+def test_people_entering_and_leaving_get_new_ids_and_ended_tracks():
+    rig, scene = _scene(num_people=3, frames=40, seed=4,
+                        presence=[(0, 40), (5, 18), (22, 40)])
+    tracker = build_tracker(rig, {**FAST, 'frames_kept': 3})
+    ended, seen = set(), {}
+    for t in range(len(scene)):
+        frame = scene.frame(t)
+        estimates = [e for e in tracker.step(frame.fields) if e.state != 'lost']
+        ended |= set(tracker.ended_track_ids)
+        for pid, gt in zip(frame.person_ids, frame.joints):
+            best = min(estimates, key=lambda e: np.linalg.norm(e.joints - gt, axis=1).mean())
+            seen.setdefault(pid, set()).add(best.track_id)
+    assert all(len(v) == 1 for v in seen.values()), seen
+    track_of = {pid: next(iter(v)) for pid, v in seen.items()}
+    assert len(set(track_of.values())) == 3
+    assert track_of[scene.person_ids[1]] in ended        # the one who left has ended
+    assert track_of[scene.person_ids[0]] not in ended
+
+
+def test_fixed_seed_reproduces_a_run():
+    rig, scene = _scene(num_people=2, frames=6, seed=5, noise=NoiseConfig.realistic())
+    frames = [scene.frame(t).fields for t in range(6)]
+
+    def run():
+        tracker = build_tracker(rig, {**FAST, 'seed': 7})
+        return [[e.joints for e in tracker.step(f)] for f in frames]
+    first, second = run(), run()
+    for a, b in zip(first, second):
+        assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
+
+
+def test_without_tracking_every_frame_starts_new_tracks():
+    rig, scene = _scene(num_people=2, frames=3)
+    tracker = build_tracker(rig, {**FAST, 'tracking': False})
+    ids = [sorted(e.track_id for e in tracker.step(scene.frame(t).fields)) for t in range(3)]
+    assert all(len(i) == 2 for i in ids)
+    assert len(set(sum(ids, []))) == 6
+
+
+def test_missing_cameras_still_track():
+    rig, scene = _scene(num_people=2, frames=8, seed=6)
+    tracker = build_tracker(rig, FAST)
+    for t in range(8):
+        frame = scene.frame(t)
+        fields = frame.fields
+        if t >= 3:   # cameras 0 and 3 stop delivering
+            fields = FrameFields(fields.conf, fields.paf, fields.stride,
+                                 fields.present & np.array([False, True, True, False, True]))
+        estimates = tracker.step(fields)
+        assert max(_errors(estimates, frame.joints)) < 0.05
+
+
+def test_configuration_is_validated():
+    with pytest.raises(ValueError, match='num_samples'):
+        TrackerConfig(num_samples=0)
+    rig = make_ring_rig(2)
+    with pytest.raises(ValueError, match='unknown tracker parameters'):
+        build_tracker(rig, {'num_sample': 10})
+    with pytest.raises(ValueError, match='motion_model'):
+        build_tracker(rig, {'motion_model': 'lstm'})
+    docs = TrackerConfig.field_docs()
+    assert all(text for _, text in docs.values())
