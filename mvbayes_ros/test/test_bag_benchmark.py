@@ -85,3 +85,37 @@ def test_bad_arguments(tmp_path, capsys):
     assert bench.main(['--in-process', '--output', str(tmp_path / 'x.jsonl'),
                        '--last-frame', '301', '--param', 'no_such_parameter:=1']) == 1
     assert 'unknown tracker parameters' in capsys.readouterr().err
+
+
+def test_temporal_smoothing_per_track_without_bridging_gaps():
+    pose = np.zeros((14, 3))
+    tracks = {}
+    for frame in range(300, 311):
+        if frame == 306:
+            continue  # a gap: frames 307.. are a new run of the same track
+        bump = 1.0 if frame == 303 else 0.0
+        tracks[frame] = (np.array([5, 8]), np.stack([pose + bump, pose + 10.0]))
+    tracks[304][1][0, 2] = np.nan  # a missing joint stays missing
+    smoothed = bench.smooth_tracks(tracks, sigma=1.0)
+    assert bench.smooth_tracks(tracks, 0.0) is tracks
+    assert 0.2 < smoothed[303][1][0, 0, 0] < 0.6       # the spike is spread out
+    assert smoothed[302][1][0, 0, 0] > 0.1
+    assert smoothed[307][1][0, 0, 0] == pytest.approx(0.0, abs=1e-12)  # not across the gap
+    assert np.isnan(smoothed[304][1][0, 2]).all()
+    np.testing.assert_allclose(smoothed[305][1][1], 10.0)  # the other track is unchanged
+    assert tracks[303][1][0, 0, 0] == 1.0  # input untouched
+
+
+def test_ablation_table_lists_every_configuration():
+    from mvbayes_ros.evaluation.pcp import PCPResult
+
+    def run(a1, a3):
+        pcp = PCPResult({0: a1, 2: a3}, {}, {0: 10, 2: 5}, {0: 0, 2: 0}, (a1 + a3) / 2,
+                        (2 * a1 + a3) / 3)
+        return bench.RunResult(0, None, pcp, np.zeros(0), 10, 1.0)
+    rows = [(name, [run(99.0, 96.0), run(98.0, 97.0)], paper)
+            for name, _, paper in bench.ABLATIONS[:2]]
+    rows.append(('pose prediction w/o dropout', 'not available (no parameter x)', (1.0, 2.0)))
+    table = bench.ablation_table(rows)
+    assert ' 98.50+- 0.50' in table and '99.49 / 97.83' in table
+    assert 'not available' in table and len(table.splitlines()) == 4

@@ -26,6 +26,12 @@ recorder receiving the tracker's answer; in-process, the tracker's step time.
 `TrackerConfig` field goes to the node as `tracker.<name>`, anything else under its own name;
 in-process every name goes to `build_tracker` (TrackerConfig fields and its model choices such
 as motion_model:=zero_velocity).
+
+`--ablations` runs the configurations of the paper's Table 3 (only initialisation, without
+resampling, without refinement, zero-velocity and Gaussian prediction, prediction without
+dropout) and analytic against learned subtraction, each with `--runs` seeds, and prints one
+table beside the paper's Shelf A1/A3 figures. `--smooth-sigma S` scores after temporal Gaussian
+smoothing of the tracks, as the paper's evaluation does (default off: raw tracks).
 """
 import argparse
 from dataclasses import dataclass, field
@@ -159,8 +165,42 @@ def write_record(handle, frame: int, stamp: float, estimates):
     handle.write(json.dumps({'frame': frame, 'stamp': stamp, 'tracks': tracks}) + '\n')
 
 
-def score(tracks, ground_truth, last: int = LAST_SCORED) -> PCPResult:
+def smooth_tracks(tracks, sigma: float):
+    """Gaussian-smooth every track's joints over time (sigma in frames; 0: unchanged).
+
+    The paper evaluates with the temporal smoothing of Tanke and Gall; this is that
+    post-processing, offline (non-causal), per track over its consecutive frames.
+    """
+    if not sigma > 0:
+        return tracks
+    from scipy.ndimage import gaussian_filter1d
+    frames = sorted(tracks)
+    by_id: Dict[int, Dict[int, np.ndarray]] = {}
+    for frame in frames:
+        for track_id, pose in zip(*tracks[frame]):
+            by_id.setdefault(int(track_id), {})[frame] = pose
+    smoothed = {f: (tracks[f][0], tracks[f][1].copy()) for f in frames}
+    for track_id, poses in by_id.items():
+        times = sorted(poses)
+        # Split into runs of consecutive frames: no smoothing across gaps.
+        breaks = np.flatnonzero(np.diff(times) != 1) + 1
+        for run in np.split(np.array(times), breaks):
+            stack = np.stack([poses[f] for f in run])          # (T, 14, 3)
+            finite = np.isfinite(stack)
+            weights = gaussian_filter1d(finite.astype(float), sigma, axis=0, mode='nearest')
+            values = gaussian_filter1d(np.where(finite, stack, 0.0), sigma, axis=0,
+                                       mode='nearest')
+            with np.errstate(invalid='ignore', divide='ignore'):
+                result = np.where(finite, values / weights, np.nan)
+            for frame, pose in zip(run, result):
+                ids = smoothed[frame][0]
+                smoothed[frame][1][int(np.flatnonzero(ids == track_id)[0])] = pose
+    return smoothed
+
+
+def score(tracks, ground_truth, last: int = LAST_SCORED, sigma: float = 0.0) -> PCPResult:
     """PCP over every ground-truth frame in the scored range (up to `last`)."""
+    tracks = smooth_tracks(tracks, sigma)
     predictions = {f: joints for f, (_, joints) in tracks.items()}
     scored = [f for f in sorted(ground_truth) if FIRST_SCORED <= f <= last]
     return evaluate_pcp(predictions, ground_truth, frames=scored)
@@ -279,7 +319,7 @@ def _join_latency(publish_log: Path, timing: Path) -> np.ndarray:
 
 def _finish_run(seed, out, latencies, wall, args, extra=None) -> RunResult:
     tracks = read_tracks(out)
-    result = score(tracks, args.ground_truth, args.last_frame)
+    result = score(tracks, args.ground_truth, args.last_frame, args.smooth_sigma)
     in_range = sum(1 for f in tracks if FIRST_SCORED <= f <= args.last_frame)
     return RunResult(seed, out, result, latencies, in_range, wall, extra or {})
 
@@ -320,6 +360,73 @@ def run_in_process(dataset, inputs, out: Path, seed: int, params: dict, args) ->
             latencies.append(time.perf_counter() - start)
             write_record(handle, frame, stamp, estimates)
     return _finish_run(seed, out, np.array(latencies), time.monotonic() - began, args)
+
+
+# -- ablations --------------------------------------------------------------------------------
+
+# (name, parameters, the paper's Shelf A1 and A3 PCP from its Table 3 or None)
+ABLATIONS = (
+    ('proposed', {}, (99.49, 97.83)),
+    ('only pose initialisation', {'tracking': False}, (99.51, 97.69)),
+    ('w/o pose resampling', {'resampling': False}, (97.47, 97.83)),
+    ('w/o joint refinement', {'refinement': False}, (90.96, 91.89)),
+    ('w/o pose prediction (zero velocity)', {'motion_model': 'zero_velocity'}, (99.16, 97.73)),
+    ('pose prediction N(0, 0.01^2)', {'motion_model': 'gaussian', 'gaussian_motion_std': 0.01},
+     (99.12, 97.71)),
+    ('pose prediction w/o dropout', {'motion_dropout': 0.0}, (99.29, 97.76)),
+    ('analytic subtraction', {'subtractor': 'analytic'}, None),
+    ('learned subtraction', {'subtractor': 'learned'}, None),
+)
+
+
+def ablation_table(rows) -> str:
+    """rows: (name, [RunResult] or a reason string, paper (A1, A3) or None)."""
+    lines = [f'{"configuration":38s} {"A1":>13s} {"A3":>13s} {"mean":>13s} {"gAvg":>13s}'
+             f'   paper A1 / A3']
+
+    def cell(values):
+        values = np.array(values, float)
+        return f'{values.mean():6.2f}+-{values.std():5.2f}'
+    for name, results, paper in rows:
+        ref = f'{paper[0]:.2f} / {paper[1]:.2f}' if paper else '-'
+        if isinstance(results, str):
+            lines.append(f'{name:38s} {results:>55s}   {ref}')
+            continue
+        a1 = [r.pcp.per_actor.get(0, np.nan) for r in results]
+        a3 = [r.pcp.per_actor.get(2, np.nan) for r in results]
+        lines.append(f'{name:38s} {cell(a1):>13s} {cell(a3):>13s} '
+                     f'{cell([r.pcp.aavg for r in results]):>13s} '
+                     f'{cell([r.pcp.gavg for r in results]):>13s}   {ref}')
+    return '\n'.join(lines)
+
+
+def run_ablations(args, params, dataset, runner) -> str:
+    """Run every ablation (on top of --param) with --runs seeds; return the table."""
+    from ..core.build import default_parameters
+    known = set(default_parameters())
+    rows = []
+    output = Path(args.output)
+    for number, (name, overrides, paper) in enumerate(ABLATIONS):
+        unknown = sorted(set(overrides) - known)
+        if unknown:
+            rows.append((name, f'not available (no parameter {", ".join(unknown)})', paper))
+            continue
+        merged = {**params, **overrides}
+        results = []
+        try:
+            for run in range(args.runs):
+                seed = args.seed + run
+                out = output.with_name(f'{output.stem}.ablation{number}.seed{seed}'
+                                       f'{output.suffix}')
+                results.append(runner(out, seed, merged))
+        except (RuntimeError, ValueError, OSError) as err:
+            rows.append((name, f'failed: {str(err).splitlines()[0][:44]}', paper))
+            continue
+        rows.append((name, results, paper))
+        print(f'{name}: A1 {np.mean([r.pcp.per_actor.get(0, np.nan) for r in results]):.2f} '
+              f'A3 {np.mean([r.pcp.per_actor.get(2, np.nan) for r in results]):.2f}',
+              flush=True)
+    return ablation_table(rows)
 
 
 # -- report -----------------------------------------------------------------------------------
@@ -483,6 +590,11 @@ def build_parser():
     parser.add_argument('--drain', type=float, default=1.0,
                         help='seconds to wait for late answers after the replay ended')
     parser.add_argument('--timeout', type=float, default=1800.0, help='per run, seconds')
+    parser.add_argument('--smooth-sigma', type=float, default=0.0, metavar='FRAMES',
+                        help='score after temporal Gaussian smoothing of the tracks (the '
+                        "paper's evaluation; 0: raw tracks, the default)")
+    parser.add_argument('--ablations', action='store_true',
+                        help="run the paper's Table 3 ablations (plus --param) in one table")
     parser.add_argument('--last-frame', type=int, default=LAST_SCORED,
                         help='last tracked and scored frame (<= 450; shorter for smoke tests)')
     parser.add_argument('--domain-id', type=int, default=None,
@@ -519,14 +631,22 @@ def main(argv=None) -> int:
             inputs = list(frame_inputs(dataset, args.last_frame))
         else:
             bag = ensure_bag(Path(args.bag), args.rebuild_bag)
+
+        def runner(out, seed, run_params):
+            if args.in_process:
+                return run_in_process(dataset, inputs, out, seed, run_params, args)
+            return run_node(bag, out, seed, run_params, args)
+        if args.ablations:
+            table = run_ablations(args, params, dataset, runner)
+            print(f'\nablations ({mode}, {args.runs} run(s) each, frames '
+                  f'{FIRST_SCORED}..{args.last_frame}; paper: Table 3, Shelf, 10 runs):')
+            print(table)
+            return 0
         for run in range(args.runs):
             seed = args.seed + run
             out = output if run == 0 else output.with_name(
                 f'{output.stem}.seed{seed}{output.suffix}')
-            if args.in_process:
-                result = run_in_process(dataset, inputs, out, seed, params, args)
-            else:
-                result = run_node(bag, out, seed, params, args)
+            result = runner(out, seed, params)
             results.append(result)
             print(f'run {run + 1}/{args.runs} (seed {seed}): A1 '
                   f'{result.pcp.per_actor.get(0, float("nan")):.2f}  A3 '
