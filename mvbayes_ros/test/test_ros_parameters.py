@@ -24,8 +24,7 @@ def context():
 
 
 def make_node(context, overrides):
-    return Node('mvbayes_tracker_params_test', context=context,
-                parameter_overrides=overrides, automatically_declare_parameters_from_overrides=False)
+    return Node('mvbayes_tracker_params_test', context=context, parameter_overrides=overrides)
 
 
 def test_every_tracker_field_is_a_parameter_with_range():
@@ -68,7 +67,10 @@ def test_defaults_and_overrides(context):
         assert config.num_samples == 120
         assert config.world_bounds == (-3.0, -3.0, 0.0, 3.0, 3.0, 2.5)
         assert config.frames_kept == TrackerConfig().frames_kept
-        assert params.build_params(values)['tracker_config'] == config
+        built = params.build_params(values)
+        assert TrackerConfig(**{f.name: built[f.name] for f in fields(TrackerConfig)}) == config
+        assert built['seed'] == 0 and built['torch_device'] == 'cpu'
+        assert built['motion_model_path'] == ''
         descriptor = node.describe_parameter('tracker.num_samples')
         assert descriptor.integer_range[0].to_value == 20000
         # Read-only: run-time changes are refused, the node keeps its value.

@@ -256,3 +256,15 @@ def test_invalid_configuration(kwargs):
     options.update(kwargs)
     with pytest.raises(ValueError):
         StampSynchronizer(**options)
+
+
+def test_no_camera_is_declared_dead_before_any_message():
+    sync = make(camera_timeout=0.3)
+    assert sync.poll(0.0) == [] and sync.poll(10.0) == []
+    assert sync.drain_events() == [] and sync.dead_cameras == ()
+    feed(sync, [('a', 0.0, 10.0)])
+    sync.poll(10.2)
+    assert sync.dead_cameras == ()
+    feed(sync, [('a', 0.04, 10.25)])
+    sync.poll(10.31)
+    assert sync.dead_cameras == ('b', 'c')

@@ -288,12 +288,18 @@ def tracker_config(values: Dict[str, Any]) -> TrackerConfig:
     return TrackerConfig(**kwargs)
 
 
+# Node parameters that core.build.build_tracker needs besides the TrackerConfig fields.
+BUILD_PARAMETERS = ('motion_model_path', 'generator_model_path', 'subtractor_model_path',
+                    'torch_device', 'seed')
+
+
 def build_params(values: Dict[str, Any]) -> Dict[str, Any]:
     """Return the parameter dict handed to core.build.build_tracker.
 
-    Flat: every node parameter by its ROS name (tracker.* included) plus 'tracker_config',
-    the TrackerConfig built from them.
+    Flat: every TrackerConfig field by its own name (unset optional arrays: None, arrays as
+    tuples) plus the model paths, torch_device and seed.
     """
-    params = dict(values)
-    params['tracker_config'] = tracker_config(values)
+    config = tracker_config(values)
+    params = {item.name: getattr(config, item.name) for item in fields(TrackerConfig)}
+    params.update({name: values[name] for name in BUILD_PARAMETERS})
     return params

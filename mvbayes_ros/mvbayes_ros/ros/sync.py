@@ -7,8 +7,9 @@ stamp lies within ``slop`` of the anchor. Groups are emitted in stamp order:
 
 * at once when every camera has a member (``reason='complete'``);
 * with the cameras present when every missing camera is either *dead* (nothing received for
-  ``camera_timeout`` seconds, or never since the first message of any camera) or, with ``assume_ordered``, has already delivered a later stamp
-  and so dropped this frame (``reason='skipped'``);
+  ``camera_timeout`` seconds, or never since the first message of any camera) or, with
+  ``assume_ordered``, has already delivered a later stamp and so dropped this frame
+  (``reason='skipped'``);
 * with the cameras present once the group has waited ``max_delay`` seconds since its first
   message arrived (``reason='timeout'``); this is what tolerates out-of-order delivery.
 
@@ -169,8 +170,6 @@ class StampSynchronizer:
 
     def poll(self, now: float) -> List[SyncGroup]:
         """Emit every group that is ready at arrival-clock time ``now`` (call periodically)."""
-        if self._start is None:
-            self._start = now
         self._update_dead(now)
         groups = []
         while True:

@@ -1,0 +1,62 @@
+# Default parameters of the mvbayes_tracker node (every parameter, with its default value).
+#   tracker --ros-args --params-file config/default.yaml -p cameras:="['left', 'right']" \
+#       -p calibration_file:=/path/to/calibration.json
+# Camera inputs are /<namespace>/part_fields (mvbayes_msgs/PartFields) and
+# /<namespace>/camera_info (sensor_msgs/CameraInfo); the namespace of a camera is its
+# calibration name made a valid ROS name (mvbayes_ros.ros.conversions.camera_namespace:
+# "0" -> "cam0", "Camera 1" -> "Camera_1") unless camera_namespaces gives one per camera.
+# A relative calibration_file is looked up in the working directory, then in the package's
+# share directory.
+mvbayes_tracker:
+  ros__parameters:
+    # cameras: required, e.g. ['0', '1', '2'] (names as in the calibration file)
+    # calibration_file: required
+    # camera_namespaces: ['cam0', 'cam1', 'cam2']
+    # calibration_image_size: [width, height]  (only for the VoxelPose calibration layout)
+    input_mode: part_fields
+    world_frame: world
+    sync_slop: 0.01
+    sync_queue_depth: 10
+    sync_max_delay: 0.1
+    sync_camera_timeout: 1.0
+    sync_jump_threshold: 1.0
+    sync_assume_ordered: true
+    qos_reliability: best_effort
+    qos_depth: 5
+    confidence_threshold: 0.1
+    motion_model_path: ''
+    generator_model_path: ''
+    subtractor_model_path: ''
+    part_network_model_path: ''
+    torch_device: cpu
+    torch_threads: 0
+    seed: 0
+    publish_markers: true
+    marker_lifetime: 1.0
+    marker_labels: true
+    diagnostics_period: 1.0
+    warning_throttle_period: 5.0
+    tracker:
+      num_samples: 300
+      paf_samples: 10
+      eps: 0.1
+      resampling: true
+      refinement: true
+      refine_samples: 50
+      joint_std: 0.03
+      tracking: true
+      peak_threshold: 0.3
+      epipolar_threshold_px: 15.0
+      reprojection_threshold_px: 15.0
+      cluster_distance: 0.05
+      paf_threshold: 0.5
+      min_joints: 5
+      pose_distance_threshold: 0.3
+      trigger_threshold: 2.0
+      kill_threshold: 0.5
+      frames_kept: 10
+      confirm_frames: 2
+      merge_distance: 0.15
+      max_new_tracks: 10
+      # world_bounds: [xmin, ymin, zmin, xmax, ymax, zmax]  (unset: no bounds)
+      subtraction_radius_px: 12.0
