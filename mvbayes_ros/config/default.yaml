@@ -24,18 +24,22 @@ mvbayes_tracker:
     qos_reliability: best_effort
     qos_depth: 5
     confidence_threshold: 0.1
-    motion_model_path: ''
-    generator_model_path: ''
-    subtractor_model_path: ''
     part_network_model_path: ''
-    torch_device: cpu
-    torch_threads: 0
-    seed: 0
     publish_markers: true
     marker_lifetime: 1.0
     marker_labels: true
     diagnostics_period: 1.0
     warning_throttle_period: 5.0
+    motion_model: gru
+    motion_model_path: ''
+    gaussian_motion_std: 0.02
+    pose_generator: learned
+    pose_generator_path: ''
+    subtractor: analytic
+    subtraction_model_path: ''
+    device: cpu
+    num_threads: 0
+    seed: 0
     tracker:
       num_samples: 300
       paf_samples: 10
@@ -44,6 +48,8 @@ mvbayes_tracker:
       refinement: true
       refine_samples: 50
       joint_std: 0.03
+      joint_std_wide: 0.1
+      refine_wide_fraction: 0.2
       tracking: true
       peak_threshold: 0.3
       epipolar_threshold_px: 15.0
@@ -52,11 +58,13 @@ mvbayes_tracker:
       paf_threshold: 0.5
       min_joints: 5
       pose_distance_threshold: 0.3
+      reseed_margin: 1.0
       trigger_threshold: 2.0
       kill_threshold: 0.5
       frames_kept: 10
       confirm_frames: 2
       merge_distance: 0.15
       max_new_tracks: 10
-      # world_bounds: [xmin, ymin, zmin, xmax, ymax, zmax]  (unset: no bounds)
+      # world_bounds: [xmin, ymin, zmin, xmax, ymax, zmax]  (unset: none)
+      estimate_weights: joint
       subtraction_radius_px: 12.0

@@ -2,6 +2,7 @@
 from dataclasses import fields
 import typing
 
+from mvbayes_ros.core.build import default_parameters, MODEL_PARAMETERS
 from mvbayes_ros.core.tracker import TrackerConfig
 from mvbayes_ros.ros import parameters as params
 import pytest
@@ -37,7 +38,17 @@ def test_every_tracker_field_is_a_parameter_with_range():
             assert item.name in params.TRACKER_RANGES, f'no range for TrackerConfig.{item.name}'
             low, high = params.TRACKER_RANGES[item.name]
             assert low <= item.default <= high, item.name
+        if hints[item.name] is str:
+            assert item.default in params.TRACKER_CHOICES[item.name], item.name
     assert set(params.TRACKER_RANGES) <= {f.name for f in fields(TrackerConfig)}
+    assert set(params.TRACKER_CHOICES) <= {f.name for f in fields(TrackerConfig)}
+
+
+def test_every_model_parameter_is_a_parameter():
+    names = {s.name for s in params.all_parameter_specs()}
+    assert set(MODEL_PARAMETERS) <= names
+    for spec in params.model_parameter_specs():
+        assert spec.default == MODEL_PARAMETERS[spec.name][0]
 
 
 def test_descriptors_have_types_ranges_and_descriptions():
@@ -69,8 +80,8 @@ def test_defaults_and_overrides(context):
         assert config.frames_kept == TrackerConfig().frames_kept
         built = params.build_params(values)
         assert TrackerConfig(**{f.name: built[f.name] for f in fields(TrackerConfig)}) == config
-        assert built['seed'] == 0 and built['torch_device'] == 'cpu'
-        assert built['motion_model_path'] == ''
+        assert built['seed'] == 0 and built['device'] == 'cpu'
+        assert set(built) == set(default_parameters())
         descriptor = node.describe_parameter('tracker.num_samples')
         assert descriptor.integer_range[0].to_value == 20000
         # Read-only: run-time changes are refused, the node keeps its value.
@@ -94,7 +105,8 @@ def test_unset_world_bounds_is_none(context):
     Parameter('sync_queue_depth', value=0),
     Parameter('tracker.num_samples', value=0),
     Parameter('tracker.peak_threshold', value=1.5),
-    Parameter('torch_threads', value=-1),
+    Parameter('num_threads', value=-1),
+    Parameter('gaussian_motion_std', value=-0.1),
 ])
 def test_out_of_range_is_rejected(context, override):
     node = make_node(context, REQUIRED + [override])
@@ -114,7 +126,9 @@ def test_out_of_range_is_rejected(context, override):
     (REQUIRED + [Parameter('camera_namespaces', value=['a', '1b'])], 'not a valid ROS'),
     (REQUIRED + [Parameter('camera_namespaces', value=['a', 'a'])], 'distinct'),
     ([Parameter('cameras', value=['0', '0']), REQUIRED[1]], 'repeated'),
-    (REQUIRED + [Parameter('torch_device', value='tpu')], 'torch_device'),
+    (REQUIRED + [Parameter('device', value='tpu')], 'device'),
+    (REQUIRED + [Parameter('motion_model', value='lstm')], 'motion_model must be one of'),
+    (REQUIRED + [Parameter('tracker.estimate_weights', value='x')], 'estimate_weights must'),
     (REQUIRED + [Parameter('calibration_image_size', value=[640])], 'calibration_image_size'),
     (REQUIRED + [Parameter('tracker.world_bounds', value=[1.0, 2.0])], 'world_bounds'),
 ])

@@ -16,6 +16,7 @@ from rclpy.exceptions import ParameterUninitializedException
 from rclpy.parameter import Parameter
 
 from .conversions import camera_namespace
+from ..core.build import CHOICES, MODEL_PARAMETERS
 from ..core.tracker import TrackerConfig
 
 TRACKER_PREFIX = 'tracker.'
@@ -101,22 +102,8 @@ NODE_PARAMETERS: Tuple[ParameterSpec, ...] = (
     ParameterSpec('confidence_threshold', P.PARAMETER_DOUBLE, 0.1,
                   'A joint is published as valid (and drawn) when its confidence exceeds this.',
                   value_range=(0.0, 1.0)),
-    ParameterSpec('motion_model_path', P.PARAMETER_STRING, '',
-                  'Weights of the motion GRU; empty: the packaged weights or the fallback.'),
-    ParameterSpec('generator_model_path', P.PARAMETER_STRING, '',
-                  'Weights of the pose generator g; empty: packaged weights or the fallback.'),
-    ParameterSpec('subtractor_model_path', P.PARAMETER_STRING, '',
-                  'Weights of the confidence-subtraction network; empty: packaged weights or '
-                  'the analytic fallback.'),
     ParameterSpec('part_network_model_path', P.PARAMETER_STRING, '',
                   '2D part-field network (input_mode images).'),
-    ParameterSpec('torch_device', P.PARAMETER_STRING, 'cpu',
-                  'Torch device of the tracker: cpu, cuda or cuda:<index>.'),
-    ParameterSpec('torch_threads', P.PARAMETER_INTEGER, 0,
-                  'Torch intra-op threads; 0 keeps the torch default.', value_range=(0, 256)),
-    ParameterSpec('seed', P.PARAMETER_INTEGER, 0,
-                  'Random seed of the tracker: a fixed seed reproduces a run.',
-                  value_range=(0, 2 ** 31 - 1)),
     ParameterSpec('publish_markers', P.PARAMETER_BOOL, True,
                   'Publish visualization_msgs/MarkerArray on /mvbayes/markers.'),
     ParameterSpec('marker_lifetime', P.PARAMETER_DOUBLE, 1.0,
@@ -131,6 +118,13 @@ NODE_PARAMETERS: Tuple[ParameterSpec, ...] = (
                   value_range=(0.1, 3600.0)),
 )
 
+# Ranges of the numeric model parameters of core.build.MODEL_PARAMETERS.
+MODEL_RANGES: Dict[str, Tuple[float, float]] = {
+    'gaussian_motion_std': (0.0, 1.0),
+    'num_threads': (0, 256),
+    'seed': (0, 2 ** 31 - 1),
+}
+
 # Ranges of the numeric TrackerConfig fields (the core's own checks are stricter where needed).
 TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'num_samples': (1, 20000),
@@ -138,6 +132,8 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'eps': (1e-6, 10.0),
     'refine_samples': (1, 1000),
     'joint_std': (1e-4, 1.0),
+    'joint_std_wide': (1e-4, 2.0),
+    'refine_wide_fraction': (0.0, 1.0),
     'peak_threshold': (0.0, 1.0),
     'epipolar_threshold_px': (0.1, 1000.0),
     'reprojection_threshold_px': (0.1, 1000.0),
@@ -145,6 +141,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'paf_threshold': (0.0, 1.0),
     'min_joints': (1, 14),
     'pose_distance_threshold': (0.0, 5.0),
+    'reseed_margin': (0.0, 100.0),
     'trigger_threshold': (-100.0, 100.0),
     'kill_threshold': (-100.0, 100.0),
     'frames_kept': (1, 100000),
@@ -152,6 +149,11 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'merge_distance': (0.0, 5.0),
     'max_new_tracks': (1, 1000),
     'subtraction_radius_px': (0.0, 1000.0),
+}
+
+# Allowed values of the string TrackerConfig fields.
+TRACKER_CHOICES: Dict[str, Tuple[str, ...]] = {
+    'estimate_weights': ('joint', 'pose'),
 }
 
 _SCALAR_TYPES = {bool: P.PARAMETER_BOOL, int: P.PARAMETER_INTEGER,
@@ -192,13 +194,25 @@ def tracker_parameter_specs() -> List[ParameterSpec]:
         if optional:
             description += ' Unset: none.'
         specs.append(ParameterSpec(TRACKER_PREFIX + item.name, ros_type, default, description,
-                                   value_range=TRACKER_RANGES.get(item.name)))
+                                   value_range=TRACKER_RANGES.get(item.name),
+                                   choices=TRACKER_CHOICES.get(item.name)))
+    return specs
+
+
+def model_parameter_specs() -> List[ParameterSpec]:
+    """Return the specs of core.build's model parameters (same names as build_tracker's keys)."""
+    specs = []
+    for name, (default, description) in MODEL_PARAMETERS.items():
+        ros_type = _SCALAR_TYPES[type(default)]
+        specs.append(ParameterSpec(name, ros_type, default, description[0].upper()
+                                   + description[1:] + '.', value_range=MODEL_RANGES.get(name),
+                                   choices=CHOICES.get(name)))
     return specs
 
 
 def all_parameter_specs() -> List[ParameterSpec]:
     """Every parameter of the tracker node."""
-    return list(NODE_PARAMETERS) + tracker_parameter_specs()
+    return list(NODE_PARAMETERS) + model_parameter_specs() + tracker_parameter_specs()
 
 
 def _read(node, spec: ParameterSpec):
@@ -248,9 +262,9 @@ def validate(values: Dict[str, Any]):
     size = values.get('calibration_image_size')
     if size not in (None, []) and (len(size) != 2 or min(size) <= 0):
         raise ValueError(f'parameter calibration_image_size must be [width, height], got {size}')
-    if not _DEVICE.match(values['torch_device']):
-        raise ValueError(f'parameter torch_device must be cpu, cuda or cuda:<index>, got '
-                         f'{values["torch_device"]!r}')
+    if not _DEVICE.match(values['device']):
+        raise ValueError(f'parameter device must be cpu, cuda or cuda:<index>, got '
+                         f'{values["device"]!r}')
     try:
         tracker_config(values)
     except (TypeError, ValueError) as err:
@@ -288,18 +302,13 @@ def tracker_config(values: Dict[str, Any]) -> TrackerConfig:
     return TrackerConfig(**kwargs)
 
 
-# Node parameters that core.build.build_tracker needs besides the TrackerConfig fields.
-BUILD_PARAMETERS = ('motion_model_path', 'generator_model_path', 'subtractor_model_path',
-                    'torch_device', 'seed')
-
-
 def build_params(values: Dict[str, Any]) -> Dict[str, Any]:
-    """Return the parameter dict handed to core.build.build_tracker.
+    """Return the flat parameter dict handed to core.build.build_tracker.
 
-    Flat: every TrackerConfig field by its own name (unset optional arrays: None, arrays as
-    tuples) plus the model paths, torch_device and seed.
+    Every TrackerConfig field by its own name (unset optional arrays: None, arrays as tuples)
+    and every core.build model parameter.
     """
     config = tracker_config(values)
     params = {item.name: getattr(config, item.name) for item in fields(TrackerConfig)}
-    params.update({name: values[name] for name in BUILD_PARAMETERS})
+    params.update({name: values[name] for name in MODEL_PARAMETERS})
     return params

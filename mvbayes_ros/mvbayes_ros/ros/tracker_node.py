@@ -32,8 +32,9 @@ from .conversions import (check_camera_info, InvalidMessage, part_fields_from_ms
                           skeleton_array_msg, stamp_to_ns)
 from .diagnostics import TrackerDiagnostics
 from .markers import SkeletonMarkers
-from .parameters import build_params, camera_namespaces, declare_parameters, tracker_config
+from .parameters import build_params, camera_namespaces, declare_parameters
 from .sync import StampSynchronizer
+from ..core.build import build_tracker
 from ..core.cameras import CameraRig, load_calibration
 from ..core.fields import FrameFields
 
@@ -122,7 +123,7 @@ class TrackerNode(Node):
         self.confidence_threshold = values['confidence_threshold']
         self.rig = self._load_rig(values)
         self._check_input_mode(values)
-        self._configure_torch(values)
+        self._check_device(values)
         self.tracker = self._build_tracker(values)
 
         self.sync = StampSynchronizer(
@@ -185,39 +186,18 @@ class TrackerNode(Node):
                 f'in this build (part_network_model_path={path!r}); publish part fields on '
                 "<camera>/part_fields and use input_mode 'part_fields'")
 
-    def _configure_torch(self, values):
+    @staticmethod
+    def _check_device(values):
         import torch
-        if values['torch_threads'] > 0:
-            torch.set_num_threads(values['torch_threads'])
-        if values['torch_device'].startswith('cuda') and not torch.cuda.is_available():
-            raise StartupError(f"torch_device {values['torch_device']!r} requested but CUDA is "
-                               'not available')
+        if values['device'].startswith('cuda') and not torch.cuda.is_available():
+            raise StartupError(f"device {values['device']!r} requested but CUDA is not "
+                               'available')
 
     def _build_tracker(self, values):
-        params = build_params(values)
         try:
-            from ..core.build import build_tracker
-        except ImportError:
-            build_tracker = None
-        try:
-            if build_tracker is not None:
-                return build_tracker(self.rig, params)
-            return self._build_fallback_tracker(params)
-        except (OSError, ValueError) as err:
+            return build_tracker(self.rig, build_params(values))
+        except (OSError, ValueError, RuntimeError) as err:
             raise StartupError(f'cannot build the tracker: {err}') from err
-
-    def _build_fallback_tracker(self, params):
-        # Only for a tree without core.build: the core's non-learned models.
-        from ..core.generation import GaussianPoseGenerator
-        from ..core.motion import GaussianMotion
-        from ..core.subtraction import AnalyticSubtractor
-        from ..core.tracker import Tracker
-        config = tracker_config(self.values)
-        self.get_logger().warning('core.build is not available: tracking with the non-learned '
-                                  'motion, generator and subtraction fallbacks')
-        return Tracker(self.rig, config, GaussianMotion(), GaussianPoseGenerator(),
-                       AnalyticSubtractor(config.subtraction_radius_px),
-                       device=params['torch_device'], seed=params['seed'])
 
     # -- inputs -------------------------------------------------------------------------------
 

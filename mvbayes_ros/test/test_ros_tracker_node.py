@@ -1,0 +1,244 @@
+"""The tracker node end to end over DDS, in its own process.
+
+This test process plays a 3-camera synthetic scene with two people (camera_info + part fields
+per camera), slips in bad input (wrong size, NaN, zero K, a wrong image size), and listens to
+the node's skeletons, markers and diagnostics. The node must track both people with stable
+IDs, reject the bad messages with counts in diagnostics, keep running, and exit cleanly on
+SIGINT.
+"""
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip('mvbayes_msgs.msg', reason='mvbayes_msgs is not built or not sourced '
+                    '(bash scripts/setup.sh && source scripts/env.sh)')
+
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from mvbayes_msgs.msg import PartFields as PartFieldsMsg  # noqa: E402
+from mvbayes_msgs.msg import TrackedSkeleton, TrackedSkeletonArray  # noqa: E402
+from mvbayes_ros.core.fields import PartFields  # noqa: E402
+from mvbayes_ros.data.synthetic import make_ring_rig, SceneConfig, SyntheticScene  # noqa
+from mvbayes_ros.ros.conversions import camera_namespace, part_fields_to_msg  # noqa: E402
+from mvbayes_ros.ros.markers import JOINTS_NS, LIMBS_NS  # noqa: E402
+import rclpy  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from sensor_msgs.msg import CameraInfo  # noqa: E402
+from std_msgs.msg import Header  # noqa: E402
+from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
+
+PACKAGE_SOURCE_DIR = Path(__file__).resolve().parent.parent
+NUM_FRAMES = 40
+FPS = 25.0
+IMAGE_SIZE = (480, 360)
+DISCOVERY_TIMEOUT_S = 25.0
+RESULT_TIMEOUT_S = 20.0
+
+
+def write_calibration(rig, path):
+    """Write the rig in the Shelf calibration layout (K, RT, imgSize)."""
+    data = {}
+    for camera in rig.cameras:
+        rt = np.hstack([camera.R, camera.t[:, None]])
+        data[camera.name] = {'K': camera.K.ravel().tolist(), 'RT': rt.ravel().tolist(),
+                             'imgSize': [camera.width, camera.height]}
+    path.write_text(json.dumps(data))
+
+
+def camera_info(camera, stamp, k=None):
+    msg = CameraInfo(width=camera.width, height=camera.height)
+    msg.header.stamp = stamp
+    msg.k = (camera.K.ravel() if k is None else np.asarray(k, float)).tolist()
+    return msg
+
+
+def spin_for(executor, seconds):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.01)
+
+
+@pytest.fixture(scope='module')
+def run(tmp_path_factory):
+    """Play the scene to a tracker node process; return what came back."""
+    tmp = tmp_path_factory.mktemp('tracker_node')
+    rig = make_ring_rig(3, image_size=IMAGE_SIZE)
+    scene = SyntheticScene(rig, SceneConfig(num_people=2, num_frames=NUM_FRAMES, fps=FPS),
+                           seed=1)
+    frames = [scene.frame(k) for k in range(NUM_FRAMES)]
+    calibration = tmp / 'calibration.json'
+    write_calibration(rig, calibration)
+    namespaces = [camera_namespace(c.name) for c in rig.cameras]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(PACKAGE_SOURCE_DIR)] + [p for p in [os.environ.get('PYTHONPATH')] if p]))
+    command = [
+        sys.executable, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
+        '-p', f"cameras:=[{', '.join(repr(c.name) for c in rig.cameras)}]",
+        '-p', f'calibration_file:={calibration}',
+        '-p', 'qos_reliability:=reliable', '-p', 'qos_depth:=20',
+        '-p', 'sync_max_delay:=0.5', '-p', 'sync_camera_timeout:=5.0',
+        '-p', 'tracker.num_samples:=100', '-p', 'tracker.refine_samples:=20',
+        # The non-learned models: the test must not depend on trained weights.
+        '-p', 'motion_model:=constant_velocity', '-p', 'pose_generator:=gaussian',
+        '-p', 'num_threads:=1', '-p', 'diagnostics_period:=0.5',
+        '-p', 'warning_throttle_period:=0.1',
+    ]
+    node_process = subprocess.Popen(command, env=env, stdout=subprocess.PIPE,
+                                    stderr=subprocess.STDOUT, text=True)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    player = Node('mvbayes_test_player', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(player)
+    results = {'skeletons': [], 'markers': [], 'diagnostics': []}
+    qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+    player.create_subscription(TrackedSkeletonArray, '/mvbayes/skeletons',
+                               results['skeletons'].append, qos)
+    player.create_subscription(MarkerArray, '/mvbayes/markers', results['markers'].append, qos)
+    player.create_subscription(DiagnosticArray, '/diagnostics', results['diagnostics'].append,
+                               10)
+    field_pubs = [player.create_publisher(PartFieldsMsg, f'/{n}/part_fields', qos)
+                  for n in namespaces]
+    info_pubs = [player.create_publisher(CameraInfo, f'/{n}/camera_info', qos)
+                 for n in namespaces]
+    output = ''
+    try:
+        deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
+        while not all(p.get_subscription_count() for p in field_pubs + info_pubs):
+            assert node_process.poll() is None, 'node exited: ' + node_process.stdout.read()
+            assert time.monotonic() < deadline, 'node subscriptions not discovered in time'
+            spin_for(executor, 0.1)
+        while player.count_publishers('/mvbayes/skeletons') == 0:
+            assert time.monotonic() < deadline, 'node publisher not discovered in time'
+            spin_for(executor, 0.1)
+        spin_for(executor, 0.5)  # let the node's subscriptions match ours
+        bad_at = NUM_FRAMES // 2
+        for k, frame in enumerate(frames):
+            stamp = Header().stamp
+            stamp.sec, stamp.nanosec = divmod(int(round(k * 1e9 / FPS)), 1_000_000_000)
+            for c, camera in enumerate(rig.cameras):
+                info_pubs[c].publish(camera_info(camera, stamp))
+                fields = PartFields(frame.fields.conf[c], frame.fields.paf[c],
+                                    float(frame.fields.stride[c]))
+                msg = part_fields_to_msg(fields, IMAGE_SIZE, Header(stamp=stamp),
+                                         encoding=PartFieldsMsg.ENCODING_UINT8)
+                if k == bad_at and c == 0:
+                    # Bad input on camera 0: the frame is tracked with cameras 1 and 2.
+                    bad = part_fields_to_msg(fields, IMAGE_SIZE, Header(stamp=stamp))
+                    nan_conf = np.frombuffer(bytes(bad.confidence), '<f4').copy()
+                    nan_conf[5] = np.nan
+                    bad.confidence = nan_conf.tobytes()
+                    field_pubs[c].publish(bad)
+                    short = part_fields_to_msg(fields, IMAGE_SIZE, Header(stamp=stamp))
+                    short.pafs = bytes(short.pafs)[:-4]
+                    field_pubs[c].publish(short)
+                    wrong_image = part_fields_to_msg(fields, (IMAGE_SIZE[0] + 2, IMAGE_SIZE[1]),
+                                                     Header(stamp=stamp))
+                    field_pubs[c].publish(wrong_image)
+                    info_pubs[c].publish(camera_info(camera, stamp, k=[0.0] * 9))
+                    continue
+                field_pubs[c].publish(msg)
+            spin_for(executor, 0.08)
+        deadline = time.monotonic() + RESULT_TIMEOUT_S
+        while time.monotonic() < deadline:
+            spin_for(executor, 0.2)
+            stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in results['skeletons']}
+            if len(stamps) >= NUM_FRAMES - 1 and len(results['diagnostics']) >= 2:
+                break
+        spin_for(executor, 1.0)  # one more diagnostics period after the last frame
+        assert node_process.poll() is None, 'node died during the run'
+        node_process.send_signal(signal.SIGINT)
+        try:
+            output, _ = node_process.communicate(timeout=15)
+        except subprocess.TimeoutExpired:
+            node_process.kill()
+            output, _ = node_process.communicate()
+            pytest.fail('node did not exit within 15 s of SIGINT:\n' + output[-3000:])
+    finally:
+        if node_process.poll() is None:
+            node_process.kill()
+            output, _ = node_process.communicate()
+        executor.shutdown()
+        player.destroy_node()
+        rclpy.shutdown(context=context)
+    results.update(frames=frames, returncode=node_process.returncode, output=output,
+                   bad_at=bad_at)
+    return results
+
+
+def test_tracks_appear_with_stable_ids(run):
+    skeletons = run['skeletons']
+    assert len(skeletons) >= NUM_FRAMES - 2, run['output'][-3000:]
+    for message in skeletons:
+        assert message.header.frame_id == 'world'
+        assert len(message.joint_names) == 14
+    # Stamps are those of the camera frames, in order.
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in skeletons]
+    assert stamps == sorted(stamps)
+    assert all(abs(s * FPS - round(s * FPS)) < 1e-6 for s in stamps)
+    late = [m for m in skeletons if m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 > 0.6]
+    assert late
+    ids = [sorted(s.track_id for s in m.skeletons if s.state == TrackedSkeleton.CONFIRMED)
+           for m in late]
+    assert all(i == ids[0] for i in ids) and len(ids[0]) == 2, ids
+    # Each confirmed track sits on one person.
+    frames = run['frames']
+    for message in late:
+        k = int(round((message.header.stamp.sec + message.header.stamp.nanosec * 1e-9) * FPS))
+        truth = frames[k].joints
+        for skeleton in message.skeletons:
+            if skeleton.state != TrackedSkeleton.CONFIRMED:
+                continue
+            joints = np.array([[p.x, p.y, p.z] for p in skeleton.joints])
+            valid = np.array(skeleton.joint_valid)
+            assert valid.sum() >= 10
+            errors = [np.linalg.norm(joints[valid] - t[valid], axis=1).mean() for t in truth]
+            assert min(errors) < 0.1, errors
+
+
+def test_markers_are_well_formed(run):
+    arrays = run['markers']
+    assert arrays
+    last_ids = {s.track_id for s in run['skeletons'][-1].skeletons}
+    for array in arrays:
+        keys = [(m.ns, m.id) for m in array.markers]
+        assert len(keys) == len(set(keys))
+        assert all(m.action != Marker.DELETEALL for m in array.markers)
+        assert all(m.header.frame_id == 'world' for m in array.markers)
+    final = {(m.ns, m.id) for m in arrays[-1].markers if m.action == Marker.ADD}
+    assert {(JOINTS_NS, i) for i in last_ids} <= final
+    assert {(LIMBS_NS, i) for i in last_ids} <= final
+
+
+def test_bad_input_is_rejected_counted_and_survived(run):
+    statuses = {s.name: {kv.key: kv.value for kv in s.values}
+                for s in run['diagnostics'][-1].status}
+    camera0 = statuses['mvbayes_tracker: camera 0']
+    assert int(camera0['rejected_nan_or_inf']) == 1
+    assert int(camera0['rejected_wrong_size']) == 1
+    assert int(camera0['rejected_image_size_mismatch']) == 1
+    assert int(camera0['rejected_zero_k']) == 1
+    assert int(camera0['missing_from_frames']) >= 1
+    tracking = statuses['mvbayes_tracker: tracking']
+    assert int(tracking['frames']) >= NUM_FRAMES - 2
+    assert int(tracking['frames_incomplete']) >= 1
+    assert float(tracking['latency_ms_max']) > 0
+    # The frame with bad input on camera 0 was still tracked, from the other two cameras.
+    bad_stamp = run['bad_at'] / FPS
+    assert any(abs(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - bad_stamp) < 1e-6
+               for m in run['skeletons'])
+    assert 'part fields rejected' in run['output']
+    assert 'camera_info rejected' in run['output']
+
+
+def test_clean_shutdown_on_sigint(run):
+    assert run['returncode'] == 0, run['output'][-3000:]
+    assert 'Traceback' not in run['output'], run['output'][-3000:]
