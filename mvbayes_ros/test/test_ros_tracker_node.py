@@ -20,7 +20,7 @@ import pytest
 pytest.importorskip('mvbayes_msgs.msg', reason='mvbayes_msgs is not built or not sourced '
                     '(bash scripts/setup.sh && source scripts/env.sh)')
 
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
 from mvbayes_msgs.msg import PartFields as PartFieldsMsg  # noqa: E402
 from mvbayes_msgs.msg import TrackedSkeleton, TrackedSkeletonArray  # noqa: E402
 from mvbayes_ros.core.fields import PartFields  # noqa: E402
