@@ -37,6 +37,7 @@ from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
 PACKAGE_SOURCE_DIR = Path(__file__).resolve().parent.parent
 NUM_FRAMES = 40
+LOOP_FRAMES = 6
 FPS = 25.0
 IMAGE_SIZE = (480, 360)
 DISCOVERY_TIMEOUT_S = 25.0
@@ -121,7 +122,8 @@ def run(tmp_path_factory):
             spin_for(executor, 0.1)
         spin_for(executor, 0.5)  # let the node's subscriptions match ours
         bad_at = NUM_FRAMES // 2
-        for k, frame in enumerate(frames):
+        # The whole scene, then its first frames again with their original stamps: a bag loop.
+        for k, frame in list(enumerate(frames)) + list(enumerate(frames[:LOOP_FRAMES])):
             stamp = Header().stamp
             stamp.sec, stamp.nanosec = divmod(int(round(k * 1e9 / FPS)), 1_000_000_000)
             for c, camera in enumerate(rig.cameras):
@@ -150,8 +152,8 @@ def run(tmp_path_factory):
         deadline = time.monotonic() + RESULT_TIMEOUT_S
         while time.monotonic() < deadline:
             spin_for(executor, 0.2)
-            stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in results['skeletons']}
-            if len(stamps) >= NUM_FRAMES - 1 and len(results['diagnostics']) >= 2:
+            if len(results['skeletons']) >= NUM_FRAMES + LOOP_FRAMES - 1 \
+                    and len(results['diagnostics']) >= 2:
                 break
         spin_for(executor, 1.0)  # one more diagnostics period after the last frame
         assert node_process.poll() is None, 'node died during the run'
@@ -174,17 +176,30 @@ def run(tmp_path_factory):
     return results
 
 
+def stamp_of(message):
+    return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+
+
+def first_pass(run):
+    """Skeleton messages before the bag loop."""
+    messages = run['skeletons']
+    stamps = [stamp_of(m) for m in messages]
+    loop = next((i for i in range(1, len(stamps)) if stamps[i] < stamps[i - 1] - 0.5),
+                len(stamps))
+    return messages[:loop], messages[loop:]
+
+
 def test_tracks_appear_with_stable_ids(run):
-    skeletons = run['skeletons']
+    skeletons, _ = first_pass(run)
     assert len(skeletons) >= NUM_FRAMES - 2, run['output'][-3000:]
     for message in skeletons:
         assert message.header.frame_id == 'world'
         assert len(message.joint_names) == 14
     # Stamps are those of the camera frames, in order.
-    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in skeletons]
+    stamps = [stamp_of(m) for m in skeletons]
     assert stamps == sorted(stamps)
     assert all(abs(s * FPS - round(s * FPS)) < 1e-6 for s in stamps)
-    late = [m for m in skeletons if m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 > 0.6]
+    late = [m for m in skeletons if stamp_of(m) > 0.6]
     assert late
     ids = [sorted(s.track_id for s in m.skeletons if s.state == TrackedSkeleton.CONFIRMED)
            for m in late]
@@ -192,7 +207,7 @@ def test_tracks_appear_with_stable_ids(run):
     # Each confirmed track sits on one person.
     frames = run['frames']
     for message in late:
-        k = int(round((message.header.stamp.sec + message.header.stamp.nanosec * 1e-9) * FPS))
+        k = int(round(stamp_of(message) * FPS))
         truth = frames[k].joints
         for skeleton in message.skeletons:
             if skeleton.state != TrackedSkeleton.CONFIRMED:
@@ -202,6 +217,18 @@ def test_tracks_appear_with_stable_ids(run):
             assert valid.sum() >= 10
             errors = [np.linalg.norm(joints[valid] - t[valid], axis=1).mean() for t in truth]
             assert min(errors) < 0.1, errors
+
+
+def test_bag_loop_resets_tracks_and_keeps_tracking(run):
+    before, after = first_pass(run)
+    assert len(after) >= LOOP_FRAMES - 2, run['output'][-3000:]
+    assert 'jumped back' in run['output'] and 'tracks reset' in run['output']
+    old_ids = {s.track_id for m in before for s in m.skeletons}
+    new_ids = {s.track_id for m in after for s in m.skeletons}
+    assert new_ids and not new_ids & old_ids  # IDs are never reused
+    # Markers of the tracks that the reset ended are deleted.
+    deleted = {m.id for a in run['markers'] for m in a.markers if m.action == Marker.DELETE}
+    assert {s.track_id for s in before[-1].skeletons} <= deleted
 
 
 def test_markers_are_well_formed(run):
@@ -228,13 +255,12 @@ def test_bad_input_is_rejected_counted_and_survived(run):
     assert int(camera0['rejected_zero_k']) == 1
     assert int(camera0['missing_from_frames']) >= 1
     tracking = statuses['mvbayes_tracker: tracking']
-    assert int(tracking['frames']) >= NUM_FRAMES - 2
+    assert int(tracking['frames']) >= NUM_FRAMES + LOOP_FRAMES - 2
     assert int(tracking['frames_incomplete']) >= 1
     assert float(tracking['latency_ms_max']) > 0
     # The frame with bad input on camera 0 was still tracked, from the other two cameras.
     bad_stamp = run['bad_at'] / FPS
-    assert any(abs(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - bad_stamp) < 1e-6
-               for m in run['skeletons'])
+    assert any(abs(stamp_of(m) - bad_stamp) < 1e-6 for m in first_pass(run)[0])
     assert 'part fields rejected' in run['output']
     assert 'camera_info rejected' in run['output']
 
@@ -242,3 +268,26 @@ def test_bad_input_is_rejected_counted_and_survived(run):
 def test_clean_shutdown_on_sigint(run):
     assert run['returncode'] == 0, run['output'][-3000:]
     assert 'Traceback' not in run['output'], run['output'][-3000:]
+
+
+def start_node(*arguments):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(PACKAGE_SOURCE_DIR)] + [p for p in [os.environ.get('PYTHONPATH')] if p]))
+    return subprocess.run([sys.executable, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
+                           *arguments], env=env, capture_output=True, text=True, timeout=30)
+
+
+@pytest.mark.parametrize('arguments, message', [
+    (['-p', "cameras:=['0']", '-p', 'calibration_file:=/nonexistent/calibration.json'],
+     'cannot load calibration_file'),
+    (['-p', "cameras:=['0']", '-p', 'calibration_file:=data/shelf/calibration.json',
+      '-p', 'input_mode:=images'], "input_mode 'images' needs the 2D part-field network"),
+    (['-p', "cameras:=['0']", '-p', 'calibration_file:=data/shelf/calibration.json',
+      '-p', 'sync_slop:=7.0'], 'invalid parameters'),
+])
+def test_startup_errors_exit_with_a_clear_message(arguments, message, monkeypatch):
+    monkeypatch.chdir(PACKAGE_SOURCE_DIR.parent)  # data/ of the repository
+    result = start_node(*arguments)
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert message in result.stderr + result.stdout
+    assert 'Traceback' not in result.stderr
