@@ -291,3 +291,23 @@ def test_startup_errors_exit_with_a_clear_message(arguments, message, monkeypatc
     assert result.returncode == 1, result.stdout + result.stderr
     assert message in result.stderr + result.stdout
     assert 'Traceback' not in result.stderr
+
+
+class RecordingLogger:
+    def __init__(self):
+        self.messages = []
+
+    def warning(self, message):
+        self.messages.append(message)
+
+
+def test_warnings_are_throttled_per_key():
+    from mvbayes_ros.ros.tracker_node import ThrottledWarnings
+    logger = RecordingLogger()
+    warnings = ThrottledWarnings(logger, period=5.0)
+    assert warnings.warn(('cam0', 'nan_or_inf'), 'bad 1', now=0.0)
+    assert not warnings.warn(('cam0', 'nan_or_inf'), 'bad 2', now=1.0)
+    assert not warnings.warn(('cam0', 'nan_or_inf'), 'bad 3', now=4.9)
+    assert warnings.warn(('cam1', 'nan_or_inf'), 'other camera', now=2.0)
+    assert warnings.warn(('cam0', 'nan_or_inf'), 'bad 4', now=5.0)
+    assert logger.messages == ['bad 1', 'other camera', 'bad 4 (2 similar in the last 5 s)']
