@@ -119,3 +119,25 @@ def test_ablation_table_lists_every_configuration():
     table = bench.ablation_table(rows)
     assert ' 98.50+- 0.50' in table and '99.49 / 97.83' in table
     assert 'not available' in table and len(table.splitlines()) == 4
+
+
+def test_node_run_over_dds(tmp_path, capsys):
+    """Replay -> tracker node -> record as separate processes on the first Shelf frames."""
+    pytest.importorskip('mvbayes_msgs.msg', reason='needs the colcon-built mvbayes_msgs')
+    from mvbayes_ros.core.build import build_tracker
+    from mvbayes_ros.core.cameras import load_calibration
+    from mvbayes_ros.data.paths import shelf_root
+    try:
+        build_tracker(load_calibration(shelf_root() / 'calibration.json'), {})
+    except FileNotFoundError as err:
+        pytest.skip(f'the node needs the shipped model weights: {err}')
+    out = tmp_path / 'tracks.jsonl'
+    rc = bench.main(['--output', str(out), '--last-frame', '303', '--bag',
+                     str(tmp_path / 'bag'), '--timeout', '50', '--summary',
+                     str(tmp_path / 'summary.json')] + FAST)
+    text = capsys.readouterr()
+    assert rc == 0, text.out + text.err
+    records = [json.loads(line) for line in out.read_text().splitlines()]
+    assert [r['frame'] for r in records] == [300, 301, 302, 303]
+    summary = json.loads((tmp_path / 'summary.json').read_text())
+    assert summary['mode'] == 'node' and summary['runs'][0]['latency_ms_median'] > 0

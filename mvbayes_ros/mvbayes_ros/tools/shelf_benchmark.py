@@ -16,8 +16,8 @@ not disturb, and is not disturbed by, other ROS graphs.
 frames (the same uint8-quantised part fields the bag carries): fast ablations, no DDS.
 
 The bag (`--bag`, default out/shelf_bag) is built from the bundled detections when missing
-(about 10 s). Frames 300..450 are tracked and scored (the frames with ground truth; the
-standard protocol of ../shared/data/README.md, `evaluation.pcp`): per actor A1, A3, aAvg and
+or too short (frames 300..450, about 6 s). Frames 300..450 are tracked and scored (the frames
+with ground truth; the standard protocol of ../shared/data/README.md, `evaluation.pcp`): per actor A1, A3, aAvg and
 gAvg, per run and as mean and standard deviation over `--runs` seeds (seed, seed + 1, ...).
 Latency per frame: node mode, from the replay publishing a frame's last message to the
 recorder receiving the tracker's answer; in-process, the tracker's step time.
@@ -118,14 +118,23 @@ def config_dir() -> Path:
 
 # -- data -------------------------------------------------------------------------------------
 
-def ensure_bag(bag: Path, rebuild: bool = False, log=print) -> Path:
-    """Build the Shelf bag from the bundled detections unless it is already there."""
-    if bag.exists() and (bag / 'metadata.yaml').is_file() and not rebuild:
-        return bag
+def ensure_bag(bag: Path, last_frame: int = LAST_SCORED, rebuild: bool = False,
+               log=print) -> Path:
+    """Build the Shelf bag (frames 300..last_frame) from the bundled detections if needed.
+
+    An existing bag is reused when its metadata says it starts at frame 300 and reaches
+    last_frame (the benchmark never plays frames after 450: they have no public ground truth).
+    """
+    needed = last_frame - FIRST_SCORED + 1
+    if bag.is_dir() and (bag / 'metadata.yaml').is_file() and not rebuild:
+        meta = bags.read_bag_metadata(bag)
+        if (meta.get('mvbayes.first_frame') == str(FIRST_SCORED)
+                and int(meta.get('mvbayes.num_frames', 0)) >= needed):
+            return bag
     began = time.perf_counter()
     source = bags.ShelfSource(data_root() / 'shelf')
     bag.parent.mkdir(parents=True, exist_ok=True)
-    stats = bags.write_bag(source, bag, overwrite=True)
+    stats = bags.write_bag(source, bag, overwrite=True, count=needed)
     log(f'built {bag} ({stats.frames} frames, {stats.size_bytes / 1e6:.1f} MB) in '
         f'{time.perf_counter() - began:.1f} s')
     return bag
@@ -241,10 +250,16 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
     calibration = data_root() / 'shelf' / 'calibration.json'
     logs = {name: open(workdir / f'{out.stem}.{name}.log', 'w')
             for name in ('tracker', 'record', 'replay')}
-    tracker_cmd = [python, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
+    tracker_cmd = [python, '-m', args.tracker_module, '--ros-args',
                    '--params-file', str(cfg / 'default.yaml'),
                    '--params-file', str(cfg / 'shelf.yaml'),
-                   '-p', f'calibration_file:={calibration}', '-p', f'seed:={seed}']
+                   '-p', f'calibration_file:={calibration}', '-p', f'seed:={seed}',
+                   # A recording should arrive complete: a best-effort reader loses whole
+                   # 0.5 MB part-field messages when a fragment drops (--param overrides).
+                   '-p', 'qos_reliability:=reliable']
+    if not args.realtime:
+        # In lock step the cameras pause while the tracker works: not a dead camera.
+        tracker_cmd += ['-p', f'sync_camera_timeout:={args.step_timeout + 5.0}']
     tracker_cmd += node_parameter_args(params)
     record_cmd = [python, '-m', 'mvbayes_ros.ros.exporter', '--output', str(out),
                   '--frame-topic', bags.FRAME_TOPIC, '--frame-rate', str(FRAME_RATE),
@@ -585,7 +600,7 @@ def build_parser():
     parser.add_argument('--realtime', action='store_true',
                         help='replay at 25 Hz x rate without waiting for the tracker')
     parser.add_argument('--rate', type=float, default=1.0, help='replay speed factor')
-    parser.add_argument('--step-timeout', type=float, default=30.0,
+    parser.add_argument('--step-timeout', type=float, default=10.0,
                         help='lock step: longest wait for the answer to a frame (s)')
     parser.add_argument('--drain', type=float, default=1.0,
                         help='seconds to wait for late answers after the replay ended')
@@ -597,6 +612,8 @@ def build_parser():
                         help="run the paper's Table 3 ablations (plus --param) in one table")
     parser.add_argument('--last-frame', type=int, default=LAST_SCORED,
                         help='last tracked and scored frame (<= 450; shorter for smoke tests)')
+    parser.add_argument('--tracker-module', default='mvbayes_ros.ros.tracker_node',
+                        help='Python module run as the tracker node (python -m MODULE)')
     parser.add_argument('--domain-id', type=int, default=None,
                         help='ROS domain of the pipeline (default: random 1..101)')
     return parser
@@ -630,7 +647,7 @@ def main(argv=None) -> int:
         if args.in_process:
             inputs = list(frame_inputs(dataset, args.last_frame))
         else:
-            bag = ensure_bag(Path(args.bag), args.rebuild_bag)
+            bag = ensure_bag(Path(args.bag), args.last_frame, args.rebuild_bag)
 
         def runner(out, seed, run_params):
             if args.in_process:
