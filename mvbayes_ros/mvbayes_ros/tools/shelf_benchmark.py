@@ -16,9 +16,10 @@ not disturb, and is not disturbed by, other ROS graphs.
 frames (the same uint8-quantised part fields the bag carries): fast ablations, no DDS.
 
 The bag (`--bag`, default out/shelf_bag) is built from the bundled detections when missing
-or too short (frames 300..450, about 6 s). Frames 300..450 are tracked and scored (the frames
-with ground truth; the standard protocol of ../shared/data/README.md, `evaluation.pcp`): per
-actor A1, A3, aAvg and gAvg, per run and as mean and standard deviation over `--runs` seeds (seed, seed + 1, ...).
+or too short (frames 300..450, about 6 s). Frames 300..450 are tracked and scored: the frames
+with ground truth, with the standard protocol of ../shared/data/README.md (`evaluation.pcp`):
+per actor A1, A3, aAvg and gAvg, per run and as mean and standard deviation over `--runs`
+seeds (seed, seed + 1, ...).
 Latency per frame: node mode, from the replay publishing a frame's last message to the
 recorder receiving the tracker's answer; in-process, the tracker's step time.
 
