@@ -100,3 +100,23 @@ def test_convert_dataset_command(tmp_path, capsys):
     assert convert_dataset.main(['--dataset', 'shelf', '--frames', '299:302',
                                  '--output', str(tmp_path / 'x')]) == 2
     assert 'frame 299 not in the dataset' in capsys.readouterr().err
+
+
+def test_node_decodes_the_converted_messages(tmp_path, shelf_source):
+    """The tracker node's decoder reads the converter's bytes back to the rendered fields."""
+    pytest.importorskip('mvbayes_msgs.msg', reason='needs the colcon-built mvbayes_msgs')
+    from mvbayes_msgs.msg import PartFields as PartFieldsMsg
+    from mvbayes_ros.ros.conversions import check_camera_info, part_fields_from_msg
+    from rclpy.serialization import deserialize_message
+    from rosbags.rosbag2 import Reader
+    from sensor_msgs.msg import CameraInfo
+    out = tmp_path / 'bag'
+    bags.write_bag(shelf_source, out, count=1)
+    with Reader(out) as reader:
+        raw = {conn.topic: bytes(data) for conn, _, data in reader.messages()}
+    fields = part_fields_from_msg(deserialize_message(raw['/cam2/part_fields'], PartFieldsMsg))
+    expected = to_part_fields(shelf_source.dataset.frame_detections(0)[2], (1032, 776))
+    np.testing.assert_allclose(fields.conf, expected.conf, atol=0.5 / 255 + 1e-6)
+    np.testing.assert_allclose(fields.paf, expected.paf, atol=0.5 / 127 + 1e-6)
+    info = deserialize_message(raw['/cam2/camera_info'], CameraInfo)
+    assert check_camera_info(info, shelf_source.rig.cameras[2]) is None
