@@ -33,8 +33,10 @@ mvbayes_tracker:
     motion_model: gru
     motion_model_path: ''
     gaussian_motion_std: 0.02
+    motion_dropout: -1.0
     pose_generator: learned
     pose_generator_path: ''
+    generator_dropout: -1.0
     subtractor: analytic
     subtraction_model_path: ''
     device: cpu

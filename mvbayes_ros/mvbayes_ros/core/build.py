@@ -20,9 +20,13 @@ MODEL_PARAMETERS = {
     'motion_model_path': ('', 'GRU weights file; empty: the shipped weights'),
     'gaussian_motion_std': (0.02, "per-joint std in metres of the 'gaussian' and "
                                   "'constant_velocity' motion models"),
+    'motion_dropout': (-1.0, 'MC dropout rate of the GRU at inference; -1: the trained rate, '
+                             '0: no dropout (deterministic forecasts, an ablation)'),
     'pose_generator': ('learned', "generator g of new tracks: 'learned' (dropout network) or "
                                   "'gaussian' (template completion + Gaussian noise)"),
     'pose_generator_path': ('', 'generator weights file; empty: the shipped weights'),
+    'generator_dropout': (-1.0, 'dropout rate of the generator g at inference; -1: the '
+                                'trained rate'),
     'subtractor': ('analytic', "confidence subtraction: 'analytic' (mask around the projected "
                                "samples) or 'learned' (the subtraction network)"),
     'subtraction_model_path': ('', 'subtraction-network weights file; empty: the shipped weights'),
@@ -68,6 +72,9 @@ def _models(params, config, device):
     if params['motion_model'] == 'gru':
         from ..models.loading import load_motion_model
         motion = load_motion_model(params['motion_model_path'] or None, device)
+        if params['motion_dropout'] >= 0:
+            motion.network.dropout = float(params['motion_dropout'])
+            motion.stochastic = params['motion_dropout'] > 0
     elif params['motion_model'] == 'gaussian':
         motion = GaussianMotion(float(params['gaussian_motion_std']))
     elif params['motion_model'] == 'constant_velocity':
@@ -77,6 +84,8 @@ def _models(params, config, device):
     if params['pose_generator'] == 'learned':
         from ..models.loading import load_pose_generator
         generator = load_pose_generator(params['pose_generator_path'] or None, device)
+        if params['generator_dropout'] >= 0:
+            generator.network.dropout = float(params['generator_dropout'])
     else:
         generator = GaussianPoseGenerator()
     if params['subtractor'] == 'learned':

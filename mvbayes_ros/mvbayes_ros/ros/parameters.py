@@ -121,6 +121,8 @@ NODE_PARAMETERS: Tuple[ParameterSpec, ...] = (
 # Ranges of the numeric model parameters of core.build.MODEL_PARAMETERS.
 MODEL_RANGES: Dict[str, Tuple[float, float]] = {
     'gaussian_motion_std': (0.0, 1.0),
+    'motion_dropout': (-1.0, 0.99),
+    'generator_dropout': (-1.0, 0.99),
     'num_threads': (0, 256),
     'seed': (0, 2 ** 31 - 1),
 }
