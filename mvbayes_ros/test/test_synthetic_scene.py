@@ -149,16 +149,16 @@ def test_people_keep_apart(rig):
 
 def test_occlusion_by_depth_order(rig):
     # Two people on the line from camera 0 to the centre: the farther one is behind the nearer.
-    scene = SyntheticScene(rig, SceneConfig(num_people=2, num_frames=1,
-                                            noise=NoiseConfig(occlusion=True)), seed=0)
     pose = synthetic.load_motion_clips()[4][0].astype(float)
     pose[:, :2] -= 0.5 * (pose[JOINT_INDEX['left_hip'], :2] + pose[JOINT_INDEX['right_hip'], :2])
     towards_cam0 = rig.centers[0, :2] / np.linalg.norm(rig.centers[0, :2])
     near, far = pose.copy(), pose.copy()
     near[:, :2] += 1.0 * towards_cam0
     far[:, :2] -= 1.0 * towards_cam0
-    scene.trajectories = np.stack([near, far])[:, None]
+    scene = SyntheticScene.scripted(rig, np.stack([near, far])[:, None],
+                                    SceneConfig(noise=NoiseConfig(occlusion=True)))
     frame = scene.frame(0)
+    np.testing.assert_allclose(frame.joints, [near, far])
     assert frame.occluded[0, 1].mean() >= 0.4      # far person hidden in camera 0
     assert not frame.occluded[0, 0].any()          # the nearer person is never hidden by it
     assert frame.occluded[2, 0].mean() >= 0.4      # camera 2 faces camera 0: roles swap

@@ -11,7 +11,7 @@ deterministic from the scene seed, and any frame can be generated on its own.
 The bundled motion clips (`motion_clips.npz` beside this file) are taken from Human3.6M (Ionescu
 et al., TPAMI 2014), test subject S11, and are released for research use only.
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import json
 from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
@@ -224,6 +224,25 @@ class SyntheticScene:
         self.trajectories = self._draw_trajectories(rng)  # (N, T, 14, 3)
         self.person_ids = np.arange(self.config.num_people)
         self._hidden = np.zeros((len(rig), self.config.num_people, self.config.num_frames), bool)
+
+    @classmethod
+    def scripted(cls, rig: CameraRig, trajectories: np.ndarray,
+                 config: Optional[SceneConfig] = None, seed: int = 0) -> 'SyntheticScene':
+        """Build a scene from given motion (N, T, 14, 3) instead of random clips.
+
+        `config.num_people` and `config.num_frames` are taken from the array; its presence
+        settings (explicit intervals or random entry and exit) still apply.
+        """
+        trajectories = np.asarray(trajectories, float)
+        if trajectories.ndim != 4 or trajectories.shape[2:] != (NUM_JOINTS, 3):
+            raise ValueError(f'trajectories must be (N, T, {NUM_JOINTS}, 3), '
+                             f'got {trajectories.shape}')
+        config = replace(config or SceneConfig(), num_people=trajectories.shape[0],
+                         num_frames=trajectories.shape[1])
+        scene = cls(rig, config, seed, clips=[trajectories[0] if len(trajectories)
+                                              else np.zeros((1, NUM_JOINTS, 3))])
+        scene.trajectories = trajectories
+        return scene
 
     # ---- layout -------------------------------------------------------------------------
 
