@@ -147,3 +147,45 @@ def test_replay_bad_bag(tmp_path):
                              str(tmp_path / 'missing')], env=_env(), capture_output=True,
                             text=True, timeout=30)
     assert result.returncode == 2 and 'cannot open bag' in result.stderr
+
+
+ECHO_NODE = """
+import time, rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Header
+rclpy.init()
+node = rclpy.create_node('echo')
+qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+pub = node.create_publisher(Header, '/echo', qos)
+def answer(msg):
+    time.sleep(0.2)  # a consumer five times slower than the 25 Hz bag
+    pub.publish(msg)
+node.create_subscription(Header, '/dataset/frame', answer, qos)
+try:
+    rclpy.spin(node)
+except KeyboardInterrupt:
+    pass
+"""
+
+
+def test_lock_step_waits_for_the_consumer(tmp_path):
+    src = bags.ShelfSource(Path(__file__).resolve().parents[2] / 'data' / 'shelf')
+    bag = tmp_path / 'shelf'
+    bags.write_bag(src, bag, count=4)
+    echo = subprocess.Popen([sys.executable, '-c', ECHO_NODE], env=_env())
+    try:
+        replay = subprocess.run(
+            [sys.executable, '-m', 'mvbayes_ros.ros.replay', str(bag), '--topics',
+             '/dataset/frame', '--wait-for-subscribers', '1', '--wait-topics', '*',
+             '--delay', '0.5', '--step-topic', '/echo', '--step-type', 'std_msgs/msg/Header',
+             '--step-timeout', '5', '--publish-log', str(tmp_path / 'published.jsonl')],
+            env=_env(), capture_output=True, text=True, timeout=60)
+    finally:
+        echo.send_signal(2)
+        echo.wait(timeout=10)
+    assert replay.returncode == 0, replay.stderr
+    assert 'got no answer' not in replay.stderr
+    published = [json.loads(line) for line in (tmp_path / 'published.jsonl').open()]
+    assert [round(p['stamp'] * 25) for p in published] == [300, 301, 302, 303]
+    gaps = np.diff([p['published'] for p in published])
+    assert (gaps > 0.19).all() and (gaps < 2.0).all()

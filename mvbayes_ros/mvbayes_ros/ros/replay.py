@@ -70,7 +70,7 @@ class StepWaiter:
                                  QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
 
     def _on_message(self, msg):
-        stamp = msg.header.stamp
+        stamp = (msg.header if hasattr(msg, 'header') else msg).stamp  # or a bare Header
         self.seen.add(int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec))
 
     def __call__(self, log_time_ns: int):
