@@ -108,3 +108,12 @@ def test_unscored_person_and_bad_input():
         evaluate_pcp({}, gt, frames=[301])
     with pytest.raises(ValueError, match=r'\(\.\.\., 14, 3\)'):
         evaluate_pcp({300: np.zeros((1, 15, 3))}, gt)
+
+
+def test_ground_truth_from_synthetic_poses():
+    from mvbayes_ros.evaluation.pcp import ground_truth_from_joints
+    poses = np.stack([_pose(), _pose((2, 0, 0))])
+    gt = ground_truth_from_joints({0: (np.array([0, 1]), poses), 1: (np.array([1]), poses[1:])})
+    assert sorted(gt[0].joints) == [0, 1] and sorted(gt[1].joints) == [1]
+    result = evaluate_pcp({0: poses, 1: poses[1:]}, gt, actors=(0, 1))
+    assert result.per_actor == {0: 100.0, 1: 100.0} and result.frames_per_actor == {0: 1, 1: 2}

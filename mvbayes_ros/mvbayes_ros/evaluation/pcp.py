@@ -179,3 +179,20 @@ def evaluate_pcp(predictions: Mapping[int, np.ndarray], ground_truth: Mapping,
                      {a: missed[a] for a in present},
                      float(np.mean([per_actor[a] for a in present])),
                      float(100.0 * total_correct / max(total_scored, 1)))
+
+
+def ground_truth_from_joints(frames: Mapping[int, tuple]) -> Dict[int, object]:
+    """Build PCP ground truth from 14-joint poses, e.g. a synthetic scene's.
+
+    frames: {frame: (ids (P,), joints (P, 14, 3) in our joint order)}. The 15-joint GT layout
+    is derived with `to_gt_layout`, i.e. with the same head convention as the predictions.
+    """
+    from ..data.shelf import GroundTruthFrame
+    out = {}
+    for frame, (ids, joints) in frames.items():
+        gt = GroundTruthFrame()
+        for person, pose in zip(ids, np.asarray(joints, float).reshape(-1, NUM_JOINTS, 3)):
+            gt.joints[int(person)] = to_gt_layout(pose)
+            gt.valid[int(person)] = np.isfinite(gt.joints[int(person)]).all(axis=1)
+        out[frame] = gt
+    return out
