@@ -1,6 +1,7 @@
 """Tests of the synthetic studio: cameras, motion clips, rendering, noise and occlusion."""
 from pathlib import Path
 
+from mvbayes_ros.core.cameras import CameraRig
 from mvbayes_ros.core.skeleton import JOINT_INDEX, LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
 from mvbayes_ros.data import synthetic
 from mvbayes_ros.data.synthetic import NoiseConfig, SceneConfig, SyntheticScene
@@ -221,3 +222,19 @@ def test_people_walking_out_of_view_are_not_detected():
     visible = np.concatenate([f.visible.ravel() for f in frames])
     assert 0.0 < in_view.mean() < 1.0
     np.testing.assert_array_equal(visible, in_view)
+
+
+def test_shared_floor_box_finds_where_an_off_centre_rig_looks():
+    # Three Campus-like cameras around (5, 3), far from the origin.
+    centre = np.array([5.0, 3.0])
+    cameras = []
+    for i, angle in enumerate([0.3, 2.2, 4.1]):
+        position = centre + 6.0 * np.array([np.cos(angle), np.sin(angle)])
+        cameras.append(synthetic.look_at_camera(str(i), [*position, 2.0], [*centre, 1.0],
+                                                (360, 288), focal=300.0))
+    rig = CameraRig(cameras)
+    (x0, x1), (y0, y1) = synthetic.shared_floor_box(rig)
+    assert x0 < 5.0 < x1 and y0 < 3.0 < y1 and x1 - x0 > 2.0
+    scene = SyntheticScene(rig, SceneConfig(num_people=3, num_frames=30,
+                                            volume=((x0, x1), (y0, y1)), stride=4))
+    assert np.mean([scene.frame(t).in_view.mean() for t in range(0, 30, 5)]) > 0.95

@@ -145,6 +145,41 @@ def make_ring_rig(num_cameras: int, radius: float = 4.5, height: float = 2.5,
     return CameraRig(cameras)
 
 
+def shared_floor_box(rig: CameraRig, coverage: float = 0.9, step: float = 0.1,
+                     extent: float = 20.0, heights=(0.05, 1.0, 1.8), margin_px: float = 10.0):
+    """Return a floor box ((x0, x1), (y0, y1)) that every camera of a real rig sees.
+
+    Floor points count as seen when a body at them (ankle, hip and head heights) projects
+    inside every image, `margin_px` away from the border. The box is centred on the seen
+    region and grown while at least `coverage` of its points are seen, so a scene volume
+    for rigs not built around the origin (e.g. Campus) keeps people in view.
+    """
+    axis = np.arange(-extent, extent + step / 2, step)
+    grid_x, grid_y = np.meshgrid(axis, axis, indexing='ij')
+    seen = np.ones(grid_x.shape, bool)
+    for z in heights:
+        points = np.stack([grid_x, grid_y, np.full(grid_x.shape, z)], axis=-1)
+        uv, depth = rig.project(points)
+        seen &= np.all(rig.in_image(uv, margin=-margin_px) & (depth > 0.1), axis=0)
+    if not seen.any():
+        raise ValueError('no floor point within the search extent is seen by every camera')
+    centre = np.array([grid_x[seen].mean(), grid_y[seen].mean()])
+    # Prefix sums make the coverage of every candidate box O(1).
+    table = np.pad(seen.cumsum(0).cumsum(1), ((1, 0), (1, 0)))
+    best = (centre[0], centre[0]), (centre[1], centre[1])
+    for half in np.arange(step, extent, step):
+        lo = np.searchsorted(axis, centre - half)
+        hi = np.searchsorted(axis, centre + half, side='right')
+        if np.any(lo <= 0) or np.any(hi >= len(axis)):
+            break
+        inside = table[hi[0], hi[1]] - table[lo[0], hi[1]] - table[hi[0], lo[1]] \
+            + table[lo[0], lo[1]]
+        if inside < coverage * (hi[0] - lo[0]) * (hi[1] - lo[1]):
+            break
+        best = (centre[0] - half, centre[0] + half), (centre[1] - half, centre[1] + half)
+    return tuple((float(a), float(b)) for a, b in best)
+
+
 # --------------------------------------------------------------------------------------------
 # Scene
 # --------------------------------------------------------------------------------------------
