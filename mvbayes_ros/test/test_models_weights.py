@@ -1,4 +1,5 @@
 """Shipped weights, weight files and the training command."""
+import json
 import os
 
 from mvbayes_ros.core.skeleton import NUM_JOINTS
@@ -121,3 +122,24 @@ def test_training_command_motion_and_subtraction_run(tmp_path):
     results = train.main(['subtraction', '--steps', '3', '--width', '2', '--batch', '4',
                           '--quiet', '--out', str(tmp_path)])
     assert 0 <= results['subtraction']['removed_fraction'] <= 1
+
+
+def test_evaluate_models_writes_the_figures(tmp_path):
+    from mvbayes_ros.models.subtraction_net import SubtractionNet
+    from mvbayes_ros.tools import evaluate_models
+    data = _tiny_positions(tmp_path)
+    paths = {name: str(tmp_path / f'{name}.pt') for name in loading.NETWORKS}
+    loading.save_weights(paths['motion_gru'], 'motion_gru', MotionGRU(8), {}, {})
+    loading.save_weights(paths['pose_generator'], 'pose_generator', PoseGeneratorNet(8), {}, {})
+    loading.save_weights(paths['subtraction'], 'subtraction', SubtractionNet(2), {}, {})
+    out = tmp_path / 'eval.json'
+    evaluate_models.main(['--motion', paths['motion_gru'], '--generator', paths['pose_generator'],
+                          '--subtraction', paths['subtraction'], '--data', data,
+                          '--test-groups', 'B', '--shelf', '', '--json', str(out)])
+    figures = json.loads(out.read_text())
+    for key in ('gru_mm', 'zero_velocity_mm'):
+        assert set(figures[key]) == {'40', '200', '400'}
+    assert set(figures['generator_mm']) == {'0', '3', '6'}
+    assert set(figures['generator_spread_mm']) == {'0', '3', '6'}
+    assert 0 <= figures['subtraction']['removed_fraction'] <= 1
+    assert 0 <= figures['subtraction']['kept_fraction'] <= 1

@@ -190,8 +190,10 @@ def synthetic_batch(batch: int, crop: int, generator: torch.Generator,
     conf = (torch.maximum(others, mine) + noise).clamp(0, 1)
     target = torch.minimum(target, conf)
     samples = int(torch.randint(30, 200, (1,), generator=generator))
-    bias = torch.randn(batch, 1, 2, generator=generator) * 0.6
-    spread = uniform(0.3, 2.5, batch, 1, 1)
+    # Clouds sit off the detected peak by calibration, annotation and tracking errors: on
+    # Shelf, ground-truth projections lie up to ~2.5 cells (20 px at stride 8) from OpenPose's.
+    bias = torch.randn(batch, 1, 2, generator=generator) * 1.2
+    spread = uniform(0.3, 3.0, batch, 1, 1)
     cloud = centre.unsqueeze(1) + bias + spread * torch.randn(batch, samples, 2,
                                                               generator=generator)
     density = render_density(cloud, crop)

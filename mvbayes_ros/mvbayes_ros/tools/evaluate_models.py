@@ -22,7 +22,7 @@ from ..core.skeleton import JOINT_INDEX, NUM_JOINTS
 from ..core.subtraction import AnalyticSubtractor
 from ..models import mocap
 from ..models.loading import DEFAULT_WEIGHTS, load_network
-from ..models.motion_gru import evaluate_forecast, forecast_windows
+from ..models.motion_gru import evaluate_forecast, forecast_windows, GRUMotionModel, MotionGRU
 from ..models.pose_generator import evaluate_generator
 from ..models.subtraction_net import evaluate_subtraction, LearnedSubtractor
 
@@ -136,6 +136,24 @@ def _score(total, before, after, cells, is_target):
     total[3] += alive[~is_target].sum()
 
 
+def time_motion_step(widths=(64, 128, 256, 512), samples=(300, 1200), repeats=30):
+    """Median milliseconds of one GRUMotionModel.predict step per (width, number of samples)."""
+    timings = {}
+    for width in widths:
+        model = GRUMotionModel(MotionGRU(width), generator=torch.Generator().manual_seed(0))
+        for count in samples:
+            poses = torch.randn(count, NUM_JOINTS, 3)
+            state = model.initial_state(poses)
+            model.predict(poses, state)  # warm-up
+            runs = []
+            for _ in range(repeats):
+                started = time.perf_counter()
+                model.predict(poses, state)
+                runs.append(time.perf_counter() - started)
+            timings[f'{width}x{count}'] = 1000 * float(np.median(runs))
+    return timings
+
+
 def parser():
     """Command-line interface of evaluate_models."""
     top = argparse.ArgumentParser(prog='evaluate_models', description=__doc__.split('\n')[0])
@@ -147,6 +165,8 @@ def parser():
     top.add_argument('--shelf', default=DEFAULT_SHELF, help='Shelf folder ("" to skip)')
     top.add_argument('--seed', type=int, default=0)
     top.add_argument('--threads', type=int, default=1, help='torch CPU threads')
+    top.add_argument('--timing', action='store_true',
+                     help='also time one GRU step for several widths (motion_step_ms)')
     top.add_argument('--json', help='write the figures to this JSON file')
     return top
 
@@ -164,6 +184,8 @@ def main(argv=None):
     windows = forecast_windows(sequences, warmup=25, horizon=10, spacing=25)
     result['motion'] = {'hparams': motion.hparams, 'windows': len(windows)}
     result.update(evaluate_forecast(motion, windows, warmup=25, seed=args.seed))
+    if args.timing:
+        result['motion_step_ms'] = time_motion_step()
     poses = np.concatenate([s[::25] for s in sequences])
     result['generator'] = {'hparams': generator.hparams, 'poses': len(poses)}
     result.update(evaluate_generator(generator, poses, seed=args.seed))
