@@ -107,8 +107,14 @@ def test_skeletons_to_record_format():
 def test_replay_to_record_over_dds(tmp_path, storage):
     bag = tmp_path / 'bag'
     _write_bag(bag, storage)
-    records = _run_pipeline(tmp_path, bag, [], ['--frame-rate', '25'], expected=5)
+    copy = tmp_path / 'recorded'
+    records = _run_pipeline(tmp_path, bag, [], ['--frame-rate', '25', '--bag', str(copy)],
+                            expected=5)
     assert [r['frame'] for r in records] == [300, 301, 302, 303, 304]
+    from rosbags.rosbag2 import Reader
+    with Reader(copy) as reader:  # the recorder's own bag holds the same five messages
+        assert [c.msgcount for c in reader.connections] == [5]
+        assert reader.connections[0].msgtype == 'mvbayes_msgs/msg/TrackedSkeletonArray'
     assert [[t['id'] for t in r['tracks']] for r in records] == [[7], [7, 9], [7], [7, 9], [7]]
     assert records[1]['tracks'][1]['joints']['left_knee'] == [11.0, 0.5, 1.0]
     published = [json.loads(line) for line in (tmp_path / 'published.jsonl').open()]

@@ -521,7 +521,8 @@ def make_figure(path: Path, dataset, tracks, ground_truth, frames=None):
             ax = fig.add_subplot(grid[row, cam])
             dets = dataset.frame_detections(index)[cam]
             fields = to_part_fields(dets, (camera.width, camera.height))
-            ax.imshow(fields.conf.max(axis=0), cmap='gray', vmin=0, vmax=1,
+            # sqrt: makes the weaker detections visible beside the strong ones
+            ax.imshow(np.sqrt(fields.conf.max(axis=0)), cmap='gray', vmin=0, vmax=1,
                       extent=(-fields.stride / 2, fields.conf.shape[2] * fields.stride
                               - fields.stride / 2, fields.conf.shape[1] * fields.stride
                               - fields.stride / 2, -fields.stride / 2))
