@@ -100,7 +100,7 @@ def measure_throughput(repeats: int = 5) -> dict:
     weights = torch.randn(256, 1024)
     batch = torch.randn(2048, 256)
     planes = torch.rand(5 * 14, 1, 97, 129)
-    grid = torch.rand(5 * 14, 1, 4096, 2) * 2 - 1
+    grid = torch.rand(5 * 14, 1, 16384, 2) * 2 - 1  # about a million lookups, as per person
 
     def best_time(work):
         work()  # first call allocates
