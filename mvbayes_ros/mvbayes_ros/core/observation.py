@@ -148,8 +148,11 @@ class FrameObservation:
         direction = delta / length.clamp(min=1e-6)[..., None]
         grid_a = self.to_grid(uv_a).permute(0, 2, 1, 3)
         grid_delta = self.to_grid(uv_b).permute(0, 2, 1, 3) - grid_a
-        u = self._u[:, None]
-        points = grid_a[:, :, :, None] + u * grid_delta[:, :, :, None]   # (C, L, N, U, 2)
+        # Points along each segment, (C, L, N, U, 2); one fused add per u is faster on the CPU
+        # than a broadcast over the small trailing axes.
+        points = torch.empty(grid_a.shape[:3] + (len(self._u), 2), device=self.device)
+        for k, u in enumerate(self._u.tolist()):
+            torch.add(grid_a, grid_delta, alpha=u, out=points[:, :, :, k])
         field = F.grid_sample(paf.reshape(c * l, 2, self.height, self.width),
                               points.reshape(c * l, 1, n * len(self._u), 2), mode='bilinear',
                               padding_mode='zeros', align_corners=True)

@@ -228,8 +228,7 @@ class Tracker:
         group_of_sample = group_of_sample.repeat(t).to(self.device)
         if not self.config.resampling:
             return samples, state, group_of_sample
-        uv, _ = obs.project(samples)
-        phi = obs.limb_scores(uv)                                   # (C, T*N, L)
+        phi = _chunked(lambda chunk: obs.limb_scores(obs.project(chunk)[0]), samples, n, 1)
         log_w = obs.group_log_scores(phi).reshape(groups, t, n)     # (G, T, N)
         log_w = log_w.permute(1, 0, 2).reshape(t * groups, n)
         index = stochastic_universal_sampling(log_w, counts.repeat(t), self.rng)
@@ -255,8 +254,11 @@ class Tracker:
         scale[len(scale) - wide:] = cfg.joint_std_wide
         offsets = offsets * scale
         offsets[0] = 0.0                                            # candidate 0: no move
-        score = self._pair_log_confidence(obs, samples, offsets, obs.groups[group_of_sample])
-        best = score.argmax(2)                                      # (S, J)
+        pairs = obs.groups[group_of_sample]
+        n = cfg.num_samples
+        best = torch.cat([
+            self._pair_log_confidence(obs, samples[k:k + n], offsets, pairs[k:k + n]).argmax(2)
+            for k in range(0, s, n)])                               # (S, J)
         joint = torch.arange(NUM_JOINTS, device=self.device)
         return samples + offsets[best, joint[None].expand(s, -1)]
 
@@ -304,13 +306,16 @@ class Tracker:
         """
         n, t = self.config.num_samples, len(self.tracks)
         samples = torch.stack([tr.samples for tr in self.tracks])  # (T, N, J, 3)
-        uv, _ = obs.project(samples.reshape(t * n, NUM_JOINTS, 3))
-        joint_conf = obs.joint_confidence(uv)                        # (C, T*N, J)
+        flat = samples.reshape(t * n, NUM_JOINTS, 3)
         if self.config.estimate_weights == 'pose':
-            log_w = obs.all_camera_log_scores(obs.limb_scores(uv, joint_conf)).reshape(t, n, 1)
+            def pose_scores(chunk):
+                return obs.all_camera_log_scores(obs.limb_scores(obs.project(chunk)[0]))
+            log_w = _chunked(pose_scores, flat, n, 0).reshape(t, n, 1)
         else:
             # Per joint: product over the present cameras of (confidence + eps), so one bad
             # limb of a sample does not discount its good joints.
+            joint_conf = _chunked(lambda chunk: obs.joint_confidence(obs.project(chunk)[0]),
+                                  flat, n, 1)                      # (C, T*N, J)
             log_w = (torch.log(joint_conf + self.config.eps) * obs.present_t[:, None, None])
             log_w = log_w.sum(0).reshape(t, n, NUM_JOINTS)
         weights = torch.softmax(log_w, dim=1).expand(t, n, NUM_JOINTS)   # (T, N, J)
@@ -441,6 +446,15 @@ class Tracker:
         finally:
             self.tracks = tracks
         track.observed_frames += 1
+
+
+def _chunked(function, samples, size: int, dim: int):
+    """Apply function to consecutive chunks of `size` samples and concatenate along dim.
+
+    One person's samples at a time keep the intermediate tensors of the lookups in the CPU
+    caches; the whole batch at once was measured 2-3x slower per sample at 4 people.
+    """
+    return torch.cat([function(samples[k:k + size]) for k in range(0, len(samples), size)], dim)
 
 
 def _slots_per_camera(pairs: torch.Tensor, num_cameras: int):
