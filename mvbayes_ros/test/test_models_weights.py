@@ -99,10 +99,10 @@ def test_training_command_is_reproducible_and_resumes(tmp_path):
     common = ['generator', '--steps', '30', '--width', '16', '--batch', '16', '--quiet',
               '--data', data, '--train-groups', 'A', '--val-groups', 'B',
               '--checkpoint-every', '10']
-    train.main(common + ['--out', str(tmp_path / 'full')])
-    train.main(common + ['--out', str(tmp_path / 'cut'), '--stop-after', '20'])
+    train.run(common + ['--out', str(tmp_path / 'full')])
+    train.run(common + ['--out', str(tmp_path / 'cut'), '--stop-after', '20'])
     assert not os.path.exists(tmp_path / 'cut' / 'pose_generator.pt')
-    train.main(common + ['--out', str(tmp_path / 'cut'), '--resume'])
+    train.run(common + ['--out', str(tmp_path / 'cut'), '--resume'])
     full = loading.read_weights(str(tmp_path / 'full' / 'pose_generator.pt'), 'pose_generator')
     cut = loading.read_weights(str(tmp_path / 'cut' / 'pose_generator.pt'), 'pose_generator')
     for key, value in full['state_dict'].items():
@@ -110,17 +110,17 @@ def test_training_command_is_reproducible_and_resumes(tmp_path):
     assert set(full['metrics']['generator_mm']) == {'0', '3', '6'}
     longer = common[:2] + ['40'] + common[3:]
     with pytest.raises(ValueError, match='was written with'):
-        train.main(longer + ['--out', str(tmp_path / 'cut'), '--resume'])
+        train.run(longer + ['--out', str(tmp_path / 'cut'), '--resume'])
 
 
 def test_training_command_motion_and_subtraction_run(tmp_path):
     data = _tiny_positions(tmp_path)
-    results = train.main(['motion', '--steps', '3', '--width', '8', '--batch', '4', '--quiet',
-                          '--data', data, '--train-groups', 'A', '--val-groups', 'A',
-                          '--warmup', '5', '--free-steps', '5', '--out', str(tmp_path)])
+    results = train.run(['motion', '--steps', '3', '--width', '8', '--batch', '4', '--quiet',
+                         '--data', data, '--train-groups', 'A', '--val-groups', 'A',
+                         '--warmup', '5', '--free-steps', '5', '--out', str(tmp_path)])
     assert set(results['motion']['gru_mm']) == {'40', '200', '400'}
-    results = train.main(['subtraction', '--steps', '3', '--width', '2', '--batch', '4',
-                          '--quiet', '--out', str(tmp_path)])
+    results = train.run(['subtraction', '--steps', '3', '--width', '2', '--batch', '4',
+                         '--quiet', '--out', str(tmp_path)])
     assert 0 <= results['subtraction']['removed_fraction'] <= 1
 
 
@@ -133,9 +133,9 @@ def test_evaluate_models_writes_the_figures(tmp_path):
     loading.save_weights(paths['pose_generator'], 'pose_generator', PoseGeneratorNet(8), {}, {})
     loading.save_weights(paths['subtraction'], 'subtraction', SubtractionNet(2), {}, {})
     out = tmp_path / 'eval.json'
-    evaluate_models.main(['--motion', paths['motion_gru'], '--generator', paths['pose_generator'],
-                          '--subtraction', paths['subtraction'], '--data', data,
-                          '--test-groups', 'B', '--shelf', '', '--json', str(out)])
+    evaluate_models.run(['--motion', paths['motion_gru'], '--generator', paths['pose_generator'],
+                         '--subtraction', paths['subtraction'], '--data', data,
+                         '--test-groups', 'B', '--shelf', '', '--json', str(out)])
     figures = json.loads(out.read_text())
     for key in ('gru_mm', 'zero_velocity_mm'):
         assert set(figures[key]) == {'40', '200', '400'}

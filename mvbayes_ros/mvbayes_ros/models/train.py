@@ -200,8 +200,8 @@ def parser() -> argparse.ArgumentParser:
     return top
 
 
-def main(argv=None):
-    """Entry point of the train_models console script."""
+def run(argv=None) -> dict:
+    """Train the models named on the command line argv; return their evaluation figures."""
     args = parser().parse_args(argv)
     kinds = ('motion', 'generator', 'subtraction') if args.model == 'all' else (args.model,)
     given = {k: getattr(args, k) for k in DEFAULTS['motion']}
@@ -215,5 +215,11 @@ def main(argv=None):
     return results
 
 
+def main(argv=None) -> int:
+    """Entry point of the train_models console script (exit status 0)."""
+    run(argv)
+    return 0
+
+
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -171,8 +171,8 @@ def parser():
     return top
 
 
-def main(argv=None):
-    """Entry point of the evaluate_models console script."""
+def run(argv=None) -> dict:
+    """Evaluate the models named on the command line argv; return the figures."""
     args = parser().parse_args(argv)
     torch.set_num_threads(args.threads)
     sequences = mocap.select(mocap.load_positions(args.data, args.test_groups),
@@ -209,5 +209,11 @@ def main(argv=None):
     return result
 
 
+def main(argv=None) -> int:
+    """Entry point of the evaluate_models console script (exit status 0)."""
+    run(argv)
+    return 0
+
+
 if __name__ == '__main__':
-    sys.exit(0 if main() else 1)
+    sys.exit(main())
