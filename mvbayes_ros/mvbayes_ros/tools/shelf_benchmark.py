@@ -10,7 +10,10 @@ Replay runs in lock step by default: after each frame it waits for the tracker's
 most real time), so every frame is tracked however slow the machine; `--realtime` replays at
 25 Hz x `--rate` without waiting, and the node drops what it cannot keep up with. The pipeline
 runs in its own ROS domain (`--domain-id`, random by default) limited to this host, so it does
-not disturb, and is not disturbed by, other ROS graphs.
+not disturb, and is not disturbed by, other ROS graphs. With Fast DDS (the default RMW) the
+children get a profile with a 32 MB shared-memory segment (written beside `--output`), since
+a Shelf part-field message (0.5 MB) does not fit the default one; a profile of the user's own
+(FASTRTPS_DEFAULT_PROFILES_FILE) is left alone, and `--no-dds-profile` turns it off.
 
 `--in-process` drives the core tracker (`core.build.build_tracker`) directly on the same
 frames (the same uint8-quantised part fields the bag carries): fast ablations, no DDS.
@@ -218,8 +221,55 @@ def score(tracks, ground_truth, last: int = LAST_SCORED, sigma: float = 0.0) -> 
 
 # -- node mode --------------------------------------------------------------------------------
 
-def _child_env(domain_id: int) -> dict:
+# Fast DDS's default shared-memory segment (0.5 MB) cannot hold one 0.5 MB Shelf part-field
+# message, so they would go over fragmented UDP, where a lost fragment stalls a reliable reader
+# for a heartbeat period (seconds) and the tracker sees incomplete frames. A larger segment
+# keeps the five cameras of a frame in shared memory; UDP stays for discovery and other hosts.
+FASTDDS_LARGE_DATA_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor>
+      <transport_id>shm_large</transport_id>
+      <type>SHM</type>
+      <segment_size>33554432</segment_size>
+      <maxMessageSize>4194304</maxMessageSize>
+    </transport_descriptor>
+    <transport_descriptor>
+      <transport_id>udp</transport_id>
+      <type>UDPv4</type>
+    </transport_descriptor>
+  </transport_descriptors>
+  <participant profile_name="mvbayes_large_data" is_default_profile="true">
+    <rtps>
+      <userTransports>
+        <transport_id>shm_large</transport_id>
+        <transport_id>udp</transport_id>
+      </userTransports>
+      <useBuiltinTransports>false</useBuiltinTransports>
+    </rtps>
+  </participant>
+</profiles>
+"""
+PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
+
+
+def dds_profile_env(workdir: Path) -> dict:
+    """Environment that gives Fast DDS children the large-data profile, unless the user set one.
+
+    Empty when another RMW is selected or a profile file is already configured.
+    """
+    if any(os.environ.get(v) for v in PROFILE_VARIABLES):
+        return {}
+    if os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') != 'rmw_fastrtps_cpp':
+        return {}
+    path = workdir / 'fastdds_large_data.xml'
+    path.write_text(FASTDDS_LARGE_DATA_PROFILE)
+    return {v: str(path) for v in PROFILE_VARIABLES}
+
+
+def _child_env(domain_id: int, extra: dict = None) -> dict:
     env = dict(os.environ)
+    env.update(extra or {})
     env['PYTHONPATH'] = os.pathsep.join(
         p for p in [str(PACKAGE_SOURCE_DIR), env.get('PYTHONPATH', '')] if p)
     env['ROS_DOMAIN_ID'] = str(domain_id)
@@ -245,7 +295,7 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
     workdir = out.parent
     publish_log = workdir / f'{out.stem}.published.jsonl'
     timing = workdir / f'{out.stem}.timing.jsonl'
-    env = _child_env(args.domain_id)
+    env = _child_env(args.domain_id, {} if args.no_dds_profile else dds_profile_env(workdir))
     python = sys.executable
     cfg = config_dir()
     calibration = data_root() / 'shelf' / 'calibration.json'
@@ -259,8 +309,11 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
                    # 0.5 MB part-field messages when a fragment drops (--param overrides).
                    '-p', 'qos_reliability:=reliable']
     if not args.realtime:
-        # In lock step the cameras pause while the tracker works: not a dead camera.
-        tracker_cmd += ['-p', f'sync_camera_timeout:={args.step_timeout + 5.0}']
+        # In lock step the cameras pause while the tracker works: not a dead camera; and a
+        # frame is complete once its five 0.5 MB messages are through, which may take longer
+        # than the live default wait (0.1 s) on a loaded machine.
+        tracker_cmd += ['-p', f'sync_camera_timeout:={args.step_timeout + 5.0}',
+                        '-p', 'sync_max_delay:=2.0']
     tracker_cmd += node_parameter_args(params)
     record_cmd = [python, '-m', 'mvbayes_ros.ros.exporter', '--output', str(out),
                   '--frame-topic', bags.FRAME_TOPIC, '--frame-rate', str(FRAME_RATE),
@@ -614,6 +667,8 @@ def build_parser():
                         help="run the paper's Table 3 ablations (plus --param) in one table")
     parser.add_argument('--last-frame', type=int, default=LAST_SCORED,
                         help='last tracked and scored frame (<= 450; shorter for smoke tests)')
+    parser.add_argument('--no-dds-profile', action='store_true',
+                        help='do not give the children the Fast DDS large-data profile')
     parser.add_argument('--tracker-module', default='mvbayes_ros.ros.tracker_node',
                         help='Python module run as the tracker node (python -m MODULE)')
     parser.add_argument('--domain-id', type=int, default=None,
