@@ -162,6 +162,70 @@ class FrameObservation:
         integral = dots.clamp(min=0).mean(-1) * (length > 1.0)
         return integral.permute(0, 2, 1)
 
+    # ---- the fast path for points: planar grid coordinates, no lens distortion -------------
+    def project_grid(self, points: torch.Tensor):
+        """World points (N, J, 3) -> planar grid coordinates gx, gy of shape (C, J, N).
+
+        Points at or behind a camera land far outside the grid (zero confidence).
+        """
+        n, j, _ = points.shape
+        to_grid = self.grid_projection()
+        homog = torch.matmul(points.reshape(1, n * j, 3), to_grid[:, :, :3].transpose(1, 2))
+        homog = (homog + to_grid[:, None, :, 3]).reshape(self.num_cameras, n, j, 3)
+        homog = homog.permute(3, 0, 2, 1)                           # (3, C, J, N)
+        inv_z = torch.reciprocal(homog[2])
+        behind = homog[2] <= 1e-6
+        outside = torch.full((), _OUTSIDE, device=self.device)
+        gx = torch.where(behind, outside, homog[0] * inv_z)
+        gy = torch.where(behind, outside, homog[1] * inv_z)
+        return gx, gy
+
+    def points_joint_confidence(self, points: torch.Tensor) -> torch.Tensor:
+        """Confidence of the joints of poses (N, J, 3) in every camera -> (C, N, J)."""
+        if self.rig.has_distortion:
+            return self.joint_confidence(self.project(points)[0])
+        gx, gy = self.project_grid(points)
+        return self._planar_confidence(gx, gy).transpose(1, 2)
+
+    def points_limb_scores(self, points: torch.Tensor, with_confidence: bool = False):
+        """Eq. 8 for poses (N, J, 3) in every camera -> phi (C, N, L) (and confidences)."""
+        if self.rig.has_distortion:
+            uv = self.project(points)[0]
+            conf = self.joint_confidence(uv)
+            phi = self.limb_scores(uv, conf)
+            return (phi, conf) if with_confidence else phi
+        gx, gy = self.project_grid(points)
+        conf = self._planar_confidence(gx, gy)                      # (C, J, N)
+        c, _, n = gx.shape
+        l, u = self.num_limbs, len(self._u)
+        ax, ay = gx[:, self.limb_from], gy[:, self.limb_from]       # (C, L, N)
+        dx, dy = gx[:, self.limb_to] - ax, gy[:, self.limb_to] - ay
+        weights = self._u
+        points_x = ax[..., None] + dx[..., None] * weights          # (C, L, N, U)
+        points_y = ay[..., None] + dy[..., None] * weights
+        grid = torch.stack([points_x, points_y], -1).reshape(c * l, 1, n * u, 2)
+        field = F.grid_sample(self.paf.reshape(c * l, 2, self.height, self.width), grid,
+                              mode='bilinear', padding_mode='zeros', align_corners=True)
+        field = field.reshape(c, l, 2, n, u)
+        # Limb direction in pixels (the grid scales x and y differently).
+        px = dx / self._pixel_scale[:, 0, None, None]
+        py = dy / self._pixel_scale[:, 1, None, None]
+        length = torch.sqrt(px * px + py * py)
+        inv_length = torch.reciprocal(length.clamp(min=1e-6))
+        dots = field[:, :, 0] * (px * inv_length)[..., None] + \
+            field[:, :, 1] * (py * inv_length)[..., None]
+        # A limb projected to under a pixel has no defined direction: no PAF support.
+        integral = dots.clamp(min=0).mean(-1) * (length > 1.0)
+        phi = (integral * conf[:, self.limb_from] * conf[:, self.limb_to]).transpose(1, 2)
+        return (phi, conf.transpose(1, 2)) if with_confidence else phi
+
+    def _planar_confidence(self, gx, gy):
+        c, j, n = gx.shape
+        grid = torch.stack([gx, gy], -1).reshape(c * j, 1, n, 2)
+        out = F.grid_sample(self.conf.reshape(c * j, 1, self.height, self.width), grid,
+                            mode='bilinear', padding_mode='zeros', align_corners=True)
+        return out.reshape(c, j, n)
+
     def group_log_scores(self, phi: torch.Tensor) -> torch.Tensor:
         """Eq. 7 in log space for every camera group: phi (C, N, L) -> log Phi (G, N)."""
         squared = phi.square()

@@ -228,7 +228,7 @@ class Tracker:
         group_of_sample = group_of_sample.repeat(t).to(self.device)
         if not self.config.resampling:
             return samples, state, group_of_sample
-        phi = _chunked(lambda chunk: obs.limb_scores(obs.project(chunk)[0]), samples, n, 1)
+        phi = _chunked(obs.points_limb_scores, samples, n, 1)       # (C, T*N, L)
         log_w = obs.group_log_scores(phi).reshape(groups, t, n)     # (G, T, N)
         log_w = log_w.permute(1, 0, 2).reshape(t * groups, n)
         index = stochastic_universal_sampling(log_w, counts.repeat(t), self.rng)
@@ -267,7 +267,9 @@ class Tracker:
 
         samples (S, J, 3), offsets (M, J, 3), pairs (S, 2) -> (S, J, M). Samples are regrouped
         per camera so that one grid_sample call over the (camera x joint) planes serves every
-        lookup; each camera sees the samples of the pairs it belongs to.
+        lookup; each camera sees the samples of the pairs it belongs to. Coordinates are kept
+        planar (x, y, z as separate contiguous tensors), which the CPU handles much faster
+        than a trailing axis of 3.
         """
         s, j, _ = samples.shape
         m = offsets.shape[0]
@@ -279,21 +281,22 @@ class Tracker:
         base = torch.matmul(samples.reshape(1, s * j, 3), to_grid[:, :, :3].transpose(1, 2))
         base = (base + to_grid[:, None, :, 3]).reshape(c, s, j, 3)
         base = torch.gather(base, 1, slots[:, :, None, None].expand(-1, -1, j, 3))  # (C,L,J,3)
-        valid = (base[..., 2] > 1e-6) & used[:, :, None]            # (C, L, J)
+        base = base.permute(3, 0, 2, 1)[..., None]                  # (3, C, J, L, 1)
         step = torch.matmul(offsets.reshape(1, m * j, 3), to_grid[:, :, :3].transpose(1, 2))
-        step = step.reshape(c, m, j, 3)
-        homog = base.permute(0, 2, 1, 3)[:, :, :, None] + step.permute(0, 2, 1, 3)[:, :, None]
-        grid = homog[..., :2] / homog[..., 2:].clamp(min=1e-6)     # (C, J, L, M, 2)
+        step = step.reshape(c, m, j, 3).permute(3, 0, 2, 1)[:, :, :, None]  # (3, C, J, 1, M)
+        inv_z = torch.reciprocal(base[2] + step[2])                 # (C, J, L, M)
+        grid = torch.stack([(base[0] + step[0]) * inv_z, (base[1] + step[1]) * inv_z], -1)
         values = torch.nn.functional.grid_sample(
             obs.log_conf().reshape(c * j, 1, obs.height, obs.width),
             grid.reshape(c * j, 1, longest * m, 2), mode='bilinear', padding_mode='border',
             align_corners=True).reshape(c, j, longest, m)
-        values = values.permute(0, 2, 1, 3)[valid]                  # (V, M)
-        owner = slots[:, :, None].expand(-1, -1, j)[valid]          # (V,)
-        joint = torch.arange(j, device=self.device).expand(c, longest, j)[valid]
-        score = torch.zeros((s * j, m), device=self.device)
-        score.index_add_(0, owner * j + joint, values)
-        return score.reshape(s, j, m)
+        # Padding slots and joints behind a camera add nothing.
+        valid = (base[2, ..., 0] > 1e-6) & used[:, None, :]         # (C, J, L)
+        values = torch.where(valid[..., None], values, torch.zeros((), device=self.device))
+        score = torch.zeros((s, j, m), device=self.device)
+        for camera in range(c):
+            score.index_add_(0, slots[camera], values[camera].transpose(0, 1))
+        return score
 
     # ---------------------------------------------------------------- estimates
     def _estimate(self, obs: FrameObservation):
@@ -309,21 +312,18 @@ class Tracker:
         flat = samples.reshape(t * n, NUM_JOINTS, 3)
         if self.config.estimate_weights == 'pose':
             def pose_scores(chunk):
-                return obs.all_camera_log_scores(obs.limb_scores(obs.project(chunk)[0]))
+                return obs.all_camera_log_scores(obs.points_limb_scores(chunk))
             log_w = _chunked(pose_scores, flat, n, 0).reshape(t, n, 1)
         else:
             # Per joint: product over the present cameras of (confidence + eps), so one bad
             # limb of a sample does not discount its good joints.
-            joint_conf = _chunked(lambda chunk: obs.joint_confidence(obs.project(chunk)[0]),
-                                  flat, n, 1)                      # (C, T*N, J)
+            joint_conf = _chunked(obs.points_joint_confidence, flat, n, 1)  # (C, T*N, J)
             log_w = (torch.log(joint_conf + self.config.eps) * obs.present_t[:, None, None])
             log_w = log_w.sum(0).reshape(t, n, NUM_JOINTS)
         weights = torch.softmax(log_w, dim=1).expand(t, n, NUM_JOINTS)   # (T, N, J)
         mean = (weights[..., None] * samples).sum(1)                 # (T, J, 3)
         spread = ((samples - mean[:, None]).square().sum(-1) * weights).sum(1).sqrt()
-        uv_mean, _ = obs.project(mean)
-        conf = obs.joint_confidence(uv_mean)                          # (C, T, J)
-        phi = obs.limb_scores(uv_mean, conf)
+        phi, conf = obs.points_limb_scores(mean, with_confidence=True)  # (C, T, L), (C, T, J)
         score = (obs.all_camera_log_scores(phi) - obs.log_score_floor()) / math.log(10.0)
         conf = conf * obs.present_t[:, None, None]
         k = min(2, int(obs.present.sum()))
