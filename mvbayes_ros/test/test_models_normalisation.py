@@ -126,3 +126,20 @@ def test_h36m_file_maps_to_plausible_bodies():
     assert 0.08 < np.median(nose_height) < 0.3  # nose above the neck, head-sized
     hip_width = np.linalg.norm(poses[:, LEFT_HIP] - poses[:, RIGHT_HIP], axis=-1)
     assert 0.15 < np.median(hip_width) < 0.4
+
+
+def test_perturb_shape_is_constant_in_the_body_frame():
+    windows = _random_poses(4, 6)
+    frame = frame_of(windows)
+    body = normalise(windows, *frame)
+    offset_only = mocap.perturb_shape(windows, torch.Generator().manual_seed(0), 0.03, 0.0)
+    change = normalise(offset_only, *frame) - body
+    assert float(change.abs().max()) > 1e-3
+    torch.testing.assert_close(change, change[:, :1].expand_as(change), atol=1e-5, rtol=0)
+    scale_only = mocap.perturb_shape(windows, torch.Generator().manual_seed(0), 0.0, 0.1)
+    scaled = normalise(scale_only, *frame)
+    factor = (scaled * body).sum((2, 3)) / (body * body).sum((2, 3))    # (B, T) least squares
+    torch.testing.assert_close(scaled, factor[..., None, None] * body, atol=1e-5, rtol=0)
+    torch.testing.assert_close(factor, factor[:, :1].expand_as(factor), atol=1e-5, rtol=0)
+    assert float((factor - 1).abs().max()) <= 0.1 + 1e-5
+    assert torch.equal(mocap.perturb_shape(windows, torch.Generator(), 0.0, 0.0), windows)

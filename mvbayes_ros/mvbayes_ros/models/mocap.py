@@ -39,6 +39,7 @@ from typing import Dict, Iterable, List, Optional, Sequence
 import numpy as np
 import torch
 
+from .normalisation import denormalise, frame_of, normalise
 from ..core.skeleton import JOINT_INDEX, JOINT_NAMES, NUM_JOINTS
 
 FPS = 25.0
@@ -182,6 +183,25 @@ class WindowSampler:
             start = rng.integers(0, seq.shape[0] - self.length + 1)
             out[i] = seq[start:start + self.length]
         return out
+
+
+def perturb_shape(windows: torch.Tensor, generator: torch.Generator, offset_std: float = 0.03,
+                  scale_range: float = 0.1) -> torch.Tensor:
+    """Give each (B, T, 14, 3) window another body: a random size and constant joint offsets.
+
+    Per window one scale in [1 - scale_range, 1 + scale_range] about the hip root and one
+    Gaussian offset (std offset_std, metres) per joint, both fixed in the body frame of Eq. 2-4,
+    so they move with the body. Human3.6M has 7 actors; without this the motion model learns
+    their proportions and pulls other skeletons (Shelf's, OpenPose's) towards them.
+    """
+    if offset_std <= 0 and scale_range <= 0:
+        return windows
+    batch = windows.shape[0]
+    scale = 1 + scale_range * (2 * torch.rand(batch, 1, 1, 1, generator=generator) - 1)
+    offsets = offset_std * torch.randn(batch, 1, NUM_JOINTS, 3, generator=generator)
+    root, rotation = frame_of(windows)
+    body = normalise(windows, root, rotation) * scale + offsets
+    return denormalise(body, root, rotation)
 
 
 def augment(poses: torch.Tensor, generator: torch.Generator,

@@ -69,6 +69,8 @@ class _Data:
         if self.kind == 'subtraction':
             return synthetic_batch(self.args.batch, self.args.crop, generator)
         windows = torch.from_numpy(self.sampler.sample(self.args.batch, rng))
+        windows = mocap.perturb_shape(windows, generator, self.args.shape_noise,
+                                      self.args.scale_range)
         windows = mocap.augment(windows, generator)
         return windows if self.kind == 'motion' else windows[:, 0]
 
@@ -158,6 +160,7 @@ def train(kind, args):
     metrics = evaluate(kind, network, args, data)
     training = {'steps': args.steps, 'batch': args.batch, 'lr': args.lr, 'seed': args.seed,
                 'huber_delta': args.huber_delta, 'input_noise': args.input_noise,
+                'shape_noise': args.shape_noise, 'scale_range': args.scale_range,
                 'seconds_this_run': round(time.time() - started, 1),
                 'final_loss': running, 'loss_history': history[-20:]}
     if kind != 'subtraction':
@@ -189,6 +192,10 @@ def parser() -> argparse.ArgumentParser:
                      help='motion: free-running frames after the warm-up')
     top.add_argument('--input-noise', type=float, default=0.01,
                      help='std (m) of noise added to input poses')
+    top.add_argument('--shape-noise', type=float, default=0.03,
+                     help='std (m) of constant per-joint body-frame offsets per window')
+    top.add_argument('--scale-range', type=float, default=0.1,
+                     help='random body size: scale in [1 - r, 1 + r] per window')
     top.add_argument('--max-missing', type=int, default=8, help='generator: joints removed')
     top.add_argument('--crop', type=int, default=16, help='subtraction: crop size (cells)')
     top.add_argument('--levels', type=int, default=2, help='subtraction: stride-2 stages')

@@ -1,7 +1,8 @@
 """Evaluate the shipped learned models: ``evaluate_models [--json PATH]``.
 
 - Motion GRU on the test subject (S11): mean per-joint error after 25 observed frames at
-  40 / 200 / 400 ms (1 / 5 / 10 frames at 25 fps) against the zero-velocity baseline.
+  40 / 200 / 400 ms (1 / 5 / 10 frames at 25 fps) against the zero-velocity baseline; the same
+  on the Shelf actors' ground-truth motion (frames 300-450) where the Shelf data are present.
 - Pose generator g on S11 poses (every 25th frame): completion error with 0 / 3 / 6 random
   joints missing and the spread of its samples.
 - Subtraction network on held-out synthetic crops, and, where the Shelf data are present, on
@@ -35,13 +36,40 @@ _SHELF_GT_TO_MODEL = {'left_hip': 3, 'left_knee': 4, 'left_ankle': 5, 'right_hip
 PEAK_THRESHOLD = 0.3  # the official implementation's part-map peak threshold
 
 
-def shelf_model_joints(gt_joints: np.ndarray) -> np.ndarray:
-    """Shelf ground truth (15, 3) -> model joints (14, 3); the nose, not annotated, is NaN."""
+def shelf_model_joints(gt_joints: np.ndarray, with_nose: bool = False) -> np.ndarray:
+    """Shelf ground truth (15, 3) -> model joints (14, 3).
+
+    The nose is not annotated: NaN, or with_nose, m + 2 (bottom of head - m) with m the
+    shoulder centre (the inverse of the shared head convention bottom = m + 0.5 (nose - m)).
+    """
     out = np.full((NUM_JOINTS, 3), np.nan)
     for name, index in _SHELF_GT_TO_MODEL.items():
         out[JOINT_INDEX[name]] = gt_joints[index]
-    out[JOINT_INDEX['neck']] = 0.5 * (gt_joints[8] + gt_joints[9])  # as in models/mocap.py
+    centre = 0.5 * (gt_joints[8] + gt_joints[9])
+    out[JOINT_INDEX['neck']] = centre  # as in models/mocap.py
+    if with_nose:
+        out[JOINT_INDEX['nose']] = centre + 2 * (gt_joints[12] - centre)
     return out
+
+
+def shelf_motion_sequences(root=DEFAULT_SHELF, min_frames=35):
+    """Ground-truth tracks of the Shelf actors (frames 300-450) as (frames, 14, 3) runs."""
+    from ..data.shelf import load_shelf
+    truth = load_shelf(root).ground_truth
+    frames = sorted(truth)
+    actors = sorted({a for f in frames for a in truth[f].joints})
+    runs = []
+    for actor in actors:
+        current = []
+        for frame in frames + [None]:
+            gt = truth.get(frame)
+            if gt is not None and actor in gt.joints and gt.valid[actor].all():
+                current.append(shelf_model_joints(gt.joints[actor], with_nose=True))
+                continue
+            if len(current) >= min_frames:
+                runs.append(np.stack(current).astype(np.float32))
+            current = []
+    return runs
 
 
 def evaluate_on_shelf(subtractors, root=DEFAULT_SHELF, frame_step=10, num_samples=100,
@@ -184,6 +212,11 @@ def run(argv=None) -> dict:
     windows = forecast_windows(sequences, warmup=25, horizon=10, spacing=25)
     result['motion'] = {'hparams': motion.hparams, 'windows': len(windows)}
     result.update(evaluate_forecast(motion, windows, warmup=25, seed=args.seed))
+    if args.shelf and os.path.isdir(args.shelf):
+        runs = shelf_motion_sequences(args.shelf)
+        shelf_windows = forecast_windows(runs, warmup=25, horizon=10, spacing=5)
+        result['shelf_motion'] = {'windows': len(shelf_windows), **evaluate_forecast(
+            motion, shelf_windows, warmup=25, seed=args.seed)}
     if args.timing:
         result['motion_step_ms'] = time_motion_step()
     poses = np.concatenate([s[::25] for s in sequences])
