@@ -155,3 +155,15 @@ def test_configuration_is_validated():
         build_tracker(rig, {'motion_model': 'lstm'})
     docs = TrackerConfig.field_docs()
     assert all(text for _, text in docs.values())
+
+
+def test_shipped_learned_models_track_a_noisy_scene():
+    rig, scene = _scene(num_people=3, frames=15, seed=8, noise=NoiseConfig.realistic())
+    tracker = build_tracker(rig, {'num_samples': 100, 'refine_samples': 20})  # GRU + g
+    errors = []
+    for t in range(len(scene)):
+        frame = scene.frame(t)
+        estimates = [e for e in tracker.step(frame.fields) if e.state != 'lost']
+        errors += _errors(estimates, frame.joints)
+        assert len(estimates) == 3
+    assert np.mean(errors) < 0.05
