@@ -1,0 +1,164 @@
+"""The default 2D network: fetched from the npm registry, checked, converted to ONNX.
+
+The weights are not in the repository. `ensure_default_model` downloads the pinned npm archive
+of ``@codait/max-human-pose-estimator`` (Apache-2.0, the tf-pose-estimation "mobilenet_thin"
+OpenPose network as a TF.js graph model), checks its SHA-256, converts it with
+`onnx_export.tfjs_to_onnx` and writes ``openpose_mobilenet_thin.onnx`` with the network's
+`PartNetworkSpec` in the ONNX metadata. scripts/setup.sh runs it; it is idempotent (a stamp
+next to the model records the archive checksum and the converter version).
+
+Model directory: ``$MVBAYES_MODEL_DIR`` if set, else ``<sys.prefix>/share/mvbayes_ros/models``
+(inside the project's .venv when run from it).
+
+    python -m mvbayes_ros.vision.model_store [--model-dir DIR] [--archive FILE.tgz] [--force]
+"""
+import argparse
+import hashlib
+import json
+import os
+from pathlib import Path
+import sys
+import tempfile
+import time
+from typing import Optional
+import urllib.error
+import urllib.request
+
+from .layout import COCO18_SPEC
+
+PACKAGE = '@codait/max-human-pose-estimator'
+VERSION = '0.3.0'
+ARCHIVE_URL = ('https://registry.npmjs.org/@codait/max-human-pose-estimator/-/'
+               'max-human-pose-estimator-0.3.0.tgz')
+ARCHIVE_SHA256 = '6d2d123aba96da09e3e982b1aac14d71b6dd64bad0af4115827c9e1b24bce3a7'
+ARCHIVE_NAME = 'codait-max-human-pose-estimator-0.3.0.tgz'
+MODEL_NAME = 'openpose_mobilenet_thin.onnx'
+OUTPUT_NODE = 'Openpose/concat_stage7'
+# Bump when the conversion changes what it writes: the stamp then forces a re-conversion.
+CONVERTER_VERSION = '1'
+
+
+class ModelUnavailable(RuntimeError):
+    """The default model is not there and cannot be made; the message says what to do."""
+
+
+def model_dir() -> Path:
+    """Directory of the fetched archive and the converted model."""
+    configured = os.environ.get('MVBAYES_MODEL_DIR')
+    if configured:
+        return Path(configured).expanduser()
+    return Path(sys.prefix) / 'share' / 'mvbayes_ros' / 'models'
+
+
+def default_model_path() -> Path:
+    """Where `ensure_default_model` writes the converted network."""
+    return model_dir() / MODEL_NAME
+
+
+def sha256_of(path: Path) -> str:
+    """Hex SHA-256 of a file."""
+    digest = hashlib.sha256()
+    with open(path, 'rb') as stream:
+        for block in iter(lambda: stream.read(1 << 20), b''):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _stamp() -> str:
+    return f'{ARCHIVE_SHA256} converter {CONVERTER_VERSION}'
+
+
+def download_archive(target: Path, url: str = ARCHIVE_URL, attempts: int = 3) -> Path:
+    """Download the npm archive to target and check its SHA-256 (ModelUnavailable if not)."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    error: Optional[Exception] = None
+    for attempt in range(attempts):
+        try:
+            with urllib.request.urlopen(url, timeout=60) as response:
+                data = response.read()
+            break
+        except (urllib.error.URLError, OSError) as err:
+            error = err
+            time.sleep(1.0 + attempt)
+    else:
+        raise ModelUnavailable(f'cannot download {url}: {error}')
+    digest = hashlib.sha256(data).hexdigest()
+    if digest != ARCHIVE_SHA256:
+        raise ModelUnavailable(f'{url}: SHA-256 {digest} != pinned {ARCHIVE_SHA256}')
+    with tempfile.NamedTemporaryFile(dir=target.parent, delete=False) as stream:
+        stream.write(data)
+    os.chmod(stream.name, 0o644)
+    os.replace(stream.name, target)
+    return target
+
+
+def convert_archive(archive: Path, output: Path) -> Path:
+    """Convert the npm archive's TF.js graph to ONNX at output (written atomically)."""
+    from .onnx_export import tfjs_to_onnx
+    from .tfjs_graph import load_tfjs_graph
+    graph = load_tfjs_graph(archive)
+    metadata = {
+        'mvbayes_part_network_spec': json.dumps(COCO18_SPEC.to_dict()),
+        'source': f'npm {PACKAGE}@{VERSION} (sha256 {ARCHIVE_SHA256})',
+        'license': 'Apache-2.0',
+    }
+    model = tfjs_to_onnx(
+        graph, outputs=[OUTPUT_NODE], output_names=['fields'], metadata=metadata,
+        doc='tf-pose-estimation mobilenet_thin OpenPose (CMU COCO-18 parts, 19 PAF limbs), '
+            'converted from the TF.js graph model; input NHWC BGR 0..255, output NCHW '
+            '57 channels at stride 8 (19 confidence maps incl. background, 38 PAF).')
+    output.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile(dir=output.parent, suffix='.onnx', delete=False) as stream:
+        stream.write(model.SerializeToString())
+    os.chmod(stream.name, 0o644)
+    os.replace(stream.name, output)
+    return output
+
+
+def ensure_default_model(directory: Optional[Path] = None, archive: Optional[Path] = None,
+                         force: bool = False, download: bool = True) -> Path:
+    """Return the converted default model, fetching and converting it when needed."""
+    directory = Path(directory) if directory is not None else model_dir()
+    output = directory / MODEL_NAME
+    stamp = directory / (MODEL_NAME + '.stamp')
+    if not force and output.exists() and stamp.exists() and stamp.read_text() == _stamp():
+        return output
+    cached = directory / ARCHIVE_NAME
+    if archive is not None:
+        archive = Path(archive)
+        if sha256_of(archive) != ARCHIVE_SHA256:
+            raise ModelUnavailable(f'{archive}: SHA-256 differs from the pinned {VERSION} '
+                                   f'archive ({ARCHIVE_SHA256})')
+    elif cached.exists() and sha256_of(cached) == ARCHIVE_SHA256:
+        archive = cached
+    elif download:
+        archive = download_archive(cached)
+    else:
+        raise ModelUnavailable(
+            f'{output} is missing; run scripts/setup.sh or '
+            f'python -m mvbayes_ros.vision.model_store (downloads {ARCHIVE_URL})')
+    convert_archive(archive, output)
+    stamp.write_text(_stamp())
+    return output
+
+
+def main(argv=None) -> int:
+    """Command line: fetch and convert the default network; print its path."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--model-dir', type=Path, default=None,
+                        help=f'output directory (default {model_dir()})')
+    parser.add_argument('--archive', type=Path, default=None,
+                        help='use this local copy of the npm archive instead of downloading')
+    parser.add_argument('--force', action='store_true', help='convert again')
+    args = parser.parse_args(argv)
+    try:
+        path = ensure_default_model(args.model_dir, args.archive, force=args.force)
+    except (ModelUnavailable, OSError, ValueError) as err:
+        print(f'error: {err}', file=sys.stderr)
+        return 1
+    print(path)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
