@@ -188,6 +188,9 @@ def main(argv=None) -> int:
     """Entry point: record until Ctrl-C, --max-messages, --idle-timeout or --timeout."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.utilities import remove_ros_args
+    # ROS arguments (--ros-args -r __ns:=/x, as `ros2 run` passes them) go to rclpy.
+    argv = remove_ros_args(sys.argv)[1:] if argv is None else argv
     args = build_parser().parse_args(argv)
     if not args.output and not args.bag:
         print('record: error: give --output and/or --bag', file=sys.stderr)
@@ -195,7 +198,7 @@ def main(argv=None) -> int:
     if args.bag and Path(args.bag).exists():
         print(f'record: error: bag {args.bag} exists', file=sys.stderr)
         return 2
-    rclpy.init()
+    rclpy.init(args=sys.argv)
     node = rclpy.create_node('record')
     recorder = None
     try:

@@ -215,11 +215,14 @@ def main(argv=None) -> int:
     """Entry point."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.utilities import remove_ros_args
+    # ROS arguments (--ros-args -r __ns:=/x, as `ros2 run` passes them) go to rclpy.
+    argv = remove_ros_args(sys.argv)[1:] if argv is None else argv
     args = build_parser().parse_args(argv)
     bag = Path(args.bag)
     if bag.is_file() and bag.suffix in ('.mcap', '.db3'):
         bag = bag.parent
-    rclpy.init()
+    rclpy.init(args=sys.argv)
     node = rclpy.create_node('replay')
     player = None
     log = open(args.publish_log, 'w') if args.publish_log else None
