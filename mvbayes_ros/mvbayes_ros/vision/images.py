@@ -94,8 +94,8 @@ def encode_raw(image: np.ndarray, encoding: str, channel_order: str = 'bgr'
                ) -> Tuple[int, int, int, bytes]:
     """Inverse of decode_raw for tests and tools: (width, height, step, data) of an image.
 
-    image is (H, W, 3) uint8 in channel_order; mono8 takes the luma, yuv422 uses OpenCV's
-    conversion (4:2:2 subsampling loses some colour detail).
+    image is (H, W, 3) uint8 in channel_order; mono8 takes the luma, yuv422 is BT.601 video
+    range (4:2:2 subsampling loses some colour detail).
     """
     bgr = image if channel_order == 'bgr' else image[:, :, ::-1]
     bgr = np.ascontiguousarray(bgr, np.uint8)
@@ -111,8 +111,20 @@ def encode_raw(image: np.ndarray, encoding: str, channel_order: str = 'bgr'
     elif encoding == 'mono8':
         out = cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY)
     elif encoding in ('yuv422', 'yuv422_yuy2'):
-        yuv = cv2.cvtColor(bgr, cv2.COLOR_BGR2YUV)
-        y, u, v = yuv[:, :, 0], yuv[:, 0::2, 1], yuv[:, 0::2, 2]
+        if width % 2:
+            raise ValueError(f'{encoding} needs an even width, got {width}')
+        # BT.601 video range, as OpenCV's (and most cameras') 4:2:2 decoding assumes; the
+        # chroma of each pixel pair is averaged.
+        b, g, r = (bgr[:, :, k].astype(np.float64) for k in range(3))
+        y = np.clip(np.rint(16 + 0.257 * r + 0.504 * g + 0.098 * b), 0, 255).astype(np.uint8)
+        u_full = 128 - 0.148 * r - 0.291 * g + 0.439 * b
+        v_full = 128 + 0.439 * r - 0.368 * g - 0.071 * b
+
+        def pairs(channel):
+            mean = 0.5 * (channel[:, 0::2] + channel[:, 1::2])
+            return np.clip(np.rint(mean), 0, 255).astype(np.uint8)
+
+        u, v = pairs(u_full), pairs(v_full)
         out = np.empty((height, width, 2), np.uint8)
         first, second = (0, 1) if encoding == 'yuv422' else (1, 0)
         out[:, :, second] = y

@@ -60,13 +60,17 @@ def spec_for_model(model_path: Union[str, Path], session=None) -> PartNetworkSpe
     return PartNetworkSpec.from_dict(json.loads(meta[SPEC_METADATA_KEY]))
 
 
-def _axis_weights(positions: np.ndarray, size: int):
-    """Linear interpolation indices and weights along one axis (clamped at the ends)."""
+def _interpolation_matrix(positions: np.ndarray, size: int) -> np.ndarray:
+    """(len(positions), size) linear interpolation weights along one axis, clamped at the ends."""
     positions = np.clip(positions, 0.0, size - 1.0)
     low = np.floor(positions).astype(np.int64)
     high = np.minimum(low + 1, size - 1)
-    weight = (positions - low).astype(np.float32)
-    return low, high, weight
+    weight = positions - low
+    matrix = np.zeros((len(positions), size), np.float32)
+    rows = np.arange(len(positions))
+    np.add.at(matrix, (rows, low), 1.0 - weight)
+    np.add.at(matrix, (rows, high), weight)
+    return matrix
 
 
 def _peaks(plane: np.ndarray, threshold: float, stride: float) -> np.ndarray:
@@ -269,12 +273,11 @@ class PartNetwork:
         net_stride, offset = self.spec.stride, self.spec.output_offset_px
         ys = (np.arange(rows) * stride * sy - offset) / net_stride
         xs = (np.arange(cols) * stride * sx - offset) / net_stride
-        y0, y1, wy = _axis_weights(ys, raw.shape[1])
-        x0, x1, wx = _axis_weights(xs, raw.shape[2])
-        planes = raw[self._channels]
-        along_y = planes[:, y0] * (1.0 - wy)[None, :, None] + planes[:, y1] * wy[None, :, None]
-        out = along_y[:, :, x0] * (1.0 - wx) + along_y[:, :, x1] * wx
-        return out.astype(np.float32, copy=False), stride
+        along_y = _interpolation_matrix(ys, raw.shape[1])   # (rows, h)
+        along_x = _interpolation_matrix(xs, raw.shape[2])   # (cols, w)
+        planes = raw[self._channels].astype(np.float32, copy=False)
+        out = np.matmul(np.matmul(along_y, planes), along_x.T)
+        return out, stride
 
     def map_output(self, raw: np.ndarray, image_size: Tuple[int, int],
                    scaled_size: Tuple[int, int]) -> PartFields:
