@@ -1,10 +1,13 @@
 """The multi-camera 3D pose tracker node ('mvbayes_tracker', executable 'tracker').
 
 Subscribes ``<ns>/part_fields`` (mvbayes_msgs/PartFields) and ``<ns>/camera_info``
-(sensor_msgs/CameraInfo) of every camera, synchronises the cameras by header stamp, runs the
-ROS-free core tracker on each synchronised frame and publishes ``/mvbayes/skeletons``
-(mvbayes_msgs/TrackedSkeletonArray, stamp of the camera frames, frame_id world_frame),
-``/mvbayes/markers`` (visualization_msgs/MarkerArray) and ``/diagnostics``.
+(sensor_msgs/CameraInfo) of every camera (with ``input_mode: images``: ``<ns>/image_raw``
+(sensor_msgs/Image) instead of part fields, which the 2D network of vision.part_network turns
+into part fields, all cameras of a frame in one call), synchronises the cameras by header
+stamp, runs the ROS-free core tracker on each synchronised frame and publishes
+``/mvbayes/skeletons`` (mvbayes_msgs/TrackedSkeletonArray, stamp of the camera frames,
+frame_id world_frame), ``/mvbayes/markers`` (visualization_msgs/MarkerArray) and
+``/diagnostics``.
 
 Extrinsics and intrinsics come from the calibration file; camera_info is checked against it.
 Everything runs in one single-threaded executor, so processing is deterministic: a frame is
@@ -24,7 +27,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.qos import (HistoryPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy)
-from sensor_msgs.msg import CameraInfo
+from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
@@ -122,7 +125,7 @@ class TrackerNode(Node):
         self.world_frame = values['world_frame']
         self.confidence_threshold = values['confidence_threshold']
         self.rig = self._load_rig(values)
-        self._check_input_mode(values)
+        self.part_network = self._load_part_network(values)
         self._check_device(values)
         self.tracker = self._build_tracker(values)
 
@@ -147,9 +150,14 @@ class TrackerNode(Node):
         try:
             for camera, namespace in zip(self.camera_names, self.namespaces):
                 base = '/' + namespace.strip('/')
-                self._inputs.append(self.create_subscription(
-                    PartFieldsMsg, f'{base}/part_fields',
-                    lambda msg, camera=camera: self._on_part_fields(camera, msg), qos))
+                if self.part_network is not None:  # input_mode images
+                    self._inputs.append(self.create_subscription(
+                        Image, f'{base}/image_raw',
+                        lambda msg, camera=camera: self._on_image(camera, msg), qos))
+                else:
+                    self._inputs.append(self.create_subscription(
+                        PartFieldsMsg, f'{base}/part_fields',
+                        lambda msg, camera=camera: self._on_part_fields(camera, msg), qos))
                 self._inputs.append(self.create_subscription(
                     CameraInfo, f'{base}/camera_info',
                     lambda msg, camera=camera: self._on_camera_info(camera, msg), qos))
@@ -176,15 +184,23 @@ class TrackerNode(Node):
         return select_cameras(rig, self.camera_names)
 
     @staticmethod
-    def _check_input_mode(values):
-        if values['input_mode'] == 'images':
-            # The 2D part-field network (images -> part fields) is a separate component;
-            # this build has none wired into the node, so refuse clearly instead of idling.
-            path = values['part_network_model_path']
+    def _load_part_network(values):
+        """Return the 2D network of input_mode 'images' (vision.part_network), else None."""
+        if values['input_mode'] != 'images':
+            return None
+        from ..vision.model_store import default_model_path
+        from ..vision.part_network import PartNetwork
+        path = values['part_network_model_path']
+        if not path:
             raise StartupError(
-                "input_mode 'images' needs the 2D part-field network, which is not available "
-                f'in this build (part_network_model_path={path!r}); publish part fields on '
-                "<camera>/part_fields and use input_mode 'part_fields'")
+                "input_mode 'images' needs the 2D part-field network: set "
+                'part_network_model_path (scripts/setup.sh converts the default network to '
+                f'{default_model_path()})')
+        try:
+            return PartNetwork(resolve_calibration_path(path), device=values['device'],
+                               num_threads=values['num_threads'])
+        except (OSError, ValueError, ImportError) as err:
+            raise StartupError(f"input_mode 'images' needs the 2D part-field network: {err}")
 
     @staticmethod
     def _check_device(values):
@@ -223,6 +239,21 @@ class TrackerNode(Node):
             return
         groups = self.sync.add(camera, stamp_to_ns(msg.header.stamp),
                                (fields, msg.header.stamp, now), now)
+        self._handle(groups)
+
+    def _on_image(self, camera: str, msg):
+        from ..vision.images import decode_image, ImageError
+        now = time.monotonic()
+        self.diagnostics.record_input(camera, now)
+        index = self.camera_names.index(camera)
+        try:
+            image = decode_image(msg, self.part_network.spec.channel_order,
+                                 tuple(int(v) for v in self.rig.image_sizes[index]))
+        except ImageError as err:
+            self._reject(camera, err.reason, f'camera {camera}: image rejected: {err}', now)
+            return
+        groups = self.sync.add(camera, stamp_to_ns(msg.header.stamp),
+                               (image, msg.header.stamp, now), now)
         self._handle(groups)
 
     def _on_camera_info(self, camera: str, msg):
@@ -270,6 +301,8 @@ class TrackerNode(Node):
         stamp = group.messages[anchor][1]
         first_arrival = min(m[2] for m in group.messages.values())
         try:
+            if self.part_network is not None:  # images -> part fields, one batched call
+                fields = self.part_network.fields_or_none(fields)
             estimates = self.tracker.step(FrameFields.stack(fields, stamp=group.stamp))
         except Exception as err:  # noqa: B902 - a bad frame must not stop the node
             self.diagnostics.record_failed_frame()
