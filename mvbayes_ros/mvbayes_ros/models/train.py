@@ -31,7 +31,7 @@ DEFAULTS = {  # per model; command-line options override them
                'huber_delta': 0.02},
     'generator': {'steps': 6000, 'width': 256, 'dropout': 0.5, 'batch': 256, 'lr': 1e-3,
                   'huber_delta': 0.1},
-    'subtraction': {'steps': 3000, 'width': 8, 'dropout': 0.0, 'batch': 64, 'lr': 2e-3,
+    'subtraction': {'steps': 4000, 'width': 8, 'dropout': 0.0, 'batch': 64, 'lr': 2e-3,
                     'huber_delta': 0.0},
 }
 
