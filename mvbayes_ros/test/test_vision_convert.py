@@ -1,6 +1,6 @@
 """TF.js graph -> ONNX conversion: the default network and the converter's op semantics.
 
-References:
+Checked against:
 - outputs of the original TF.js graph, run by TensorFlow.js 4.22 (pure-JS CPU backend) on a
   random odd-sized input and on a small photo, stored in vision/reference/tfjs_reference.npz
   (made by vision/reference/tfjs_reference.js);
@@ -11,22 +11,21 @@ import base64
 import json
 from pathlib import Path
 
-import numpy as np
-import onnxruntime as ort
-import pytest
-
 from mvbayes_ros.vision import model_store
 from mvbayes_ros.vision.layout import COCO18_SPEC, describe_mapping
 from mvbayes_ros.vision.onnx_export import tfjs_to_onnx, UnsupportedGraph
 from mvbayes_ros.vision.part_network import spec_for_model
 from mvbayes_ros.vision.tfjs_graph import parse_tfjs_graph
+import numpy as np
+import onnxruntime as ort
+import pytest
 
 REFERENCE = Path(model_store.__file__).parent / 'reference' / 'tfjs_reference.npz'
 
 
 @pytest.fixture(scope='module')
 def default_model():
-    """The converted default network (scripts/setup.sh makes it; made here if missing)."""
+    """Return the converted default network (made by scripts/setup.sh, else here)."""
     try:
         return model_store.ensure_default_model()
     except model_store.ModelUnavailable as err:

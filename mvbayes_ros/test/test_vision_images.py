@@ -1,8 +1,7 @@
 """sensor_msgs/Image decoding for the 2D network: encodings, padding, bad input."""
+from mvbayes_ros.vision.images import decode_image, decode_raw, encode_raw, ImageError
 import numpy as np
 import pytest
-
-from mvbayes_ros.vision.images import decode_image, decode_raw, encode_raw, ImageError
 from sensor_msgs.msg import Image
 
 
@@ -36,7 +35,8 @@ def test_colour_encodings_decode_exactly(encoding, order):
 
 def test_mono8_replicates_the_grey_value():
     grey = np.arange(24 * 32, dtype=np.uint32).reshape(24, 32) % 256
-    msg = Image(width=32, height=24, step=32, encoding='mono8', data=grey.astype(np.uint8).tobytes())
+    msg = Image(width=32, height=24, step=32, encoding='mono8',
+                data=grey.astype(np.uint8).tobytes())
     out = decode_image(msg)
     assert out.shape == (24, 32, 3)
     for c in range(3):
@@ -64,12 +64,12 @@ def test_yuv422_decodes_close_to_the_original(encoding):
 
 
 @pytest.mark.parametrize('change, reason, text', [
-    (dict(encoding='16UC1'), 'bad_encoding', "unsupported image encoding '16uc1'"),
-    (dict(encoding='jpeg'), 'bad_encoding', 'supported: bgr8'),
-    (dict(width=0), 'empty_image', 'empty image'),
-    (dict(data=b''), 'empty_image', 'no data'),
-    (dict(step=10), 'wrong_size', 'step 10 < width 32'),
-    (dict(height=30), 'wrong_size', 'needs 2880 bytes, got 2304'),
+    ({'encoding': '16UC1'}, 'bad_encoding', "unsupported image encoding '16uc1'"),
+    ({'encoding': 'jpeg'}, 'bad_encoding', 'supported: bgr8'),
+    ({'width': 0}, 'empty_image', 'empty image'),
+    ({'data': b''}, 'empty_image', 'no data'),
+    ({'step': 10}, 'wrong_size', 'step 10 < width 32'),
+    ({'height': 30}, 'wrong_size', 'needs 2880 bytes, got 2304'),
 ])
 def test_bad_images_raise_clear_errors(change, reason, text):
     msg = message(sample_image(), 'bgr8')

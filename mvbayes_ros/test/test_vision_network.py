@@ -6,9 +6,6 @@ onnxruntime with exact ground truth. Batching is also checked on the real defaul
 """
 import json
 
-import numpy as np
-import pytest
-
 from mvbayes_ros.core.fields import PartFields
 from mvbayes_ros.core.skeleton import JOINT_INDEX, LIMB_NAMES
 from mvbayes_ros.data.synthetic import make_ring_rig, SceneConfig, SyntheticScene
@@ -17,6 +14,8 @@ from mvbayes_ros.vision.images import encode_raw, ImageError
 from mvbayes_ros.vision.layout import (COCO18_SPEC, FieldMapping, load_spec,
                                        PartNetworkSpec)
 from mvbayes_ros.vision.part_network import _line_scores, PartNetwork
+import numpy as np
+import pytest
 from sensor_msgs.msg import Image
 
 IMAGE_SIZE = (480, 360)
@@ -34,7 +33,7 @@ BODY25_LIMBS = (
 
 
 def body25_spec():
-    """OpenPose BODY_25 as exported from Caffe: 52 PAF channels first, then 26 heatmaps."""
+    """Describe OpenPose BODY_25 as Caffe exports it: 52 PAF channels, then 26 heatmaps."""
     return PartNetworkSpec(
         name='openpose_body25', part_names=BODY25_PARTS,
         part_channels=tuple(52 + k for k in range(25)),

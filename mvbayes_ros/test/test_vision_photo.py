@@ -13,13 +13,12 @@ from pathlib import Path
 
 import cv2
 import matplotlib
-import numpy as np
-import pytest
-
 from mvbayes_ros.core.skeleton import JOINT_INDEX, LIMB_NAMES
 from mvbayes_ros.vision import model_store
 from mvbayes_ros.vision.layout import COCO18_PART_NAMES, COCO18_SPEC
 from mvbayes_ros.vision.part_network import _line_scores, _peaks, PartNetwork
+import numpy as np
+import pytest
 
 PHOTO = Path(matplotlib.get_data_path()) / 'sample_data' / 'grace_hopper.jpg'
 FACE = {'nose': (265, 236), 'right_eye': (220, 188), 'left_eye': (304, 186)}

@@ -143,7 +143,8 @@ def tfjs_to_onnx(graph: TfjsGraph, outputs: Optional[Sequence[str]] = None,
                 out_node = bias_node.name
             onnx_nodes.append(helper.make_node(
                 'Conv', conv_inputs, [out_node], name=out_node,
-                kernel_shape=list(weight.shape[2:]), strides=strides, dilations=dilations, group=group, auto_pad=_padding(node)))
+                kernel_shape=list(weight.shape[2:]), strides=strides, dilations=dilations,
+                group=group, auto_pad=_padding(node)))
             tensor[out_node] = out_node
             tensor[node.name] = out_node
         elif op == 'BiasAdd':

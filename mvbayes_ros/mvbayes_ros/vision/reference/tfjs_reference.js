@@ -1,3 +1,6 @@
+// Reference outputs of the TF.js graph model for test_vision_convert.py (see
+// ../MODEL_NOTICE.md): node tfjs_reference.js MODEL_DIR IN.bin OUT.bin N H W C
+// reads float32 NHWC input, writes the float32 NHWC output, prints its shape.
 // Run the TF.js graph model on a stored random input with the pure-JS CPU backend.
 const fs = require('fs');
 const path = require('path');
