@@ -24,7 +24,7 @@ POSE_DIM = NUM_JOINTS * 3
 class MotionGRU(nn.Module):
     """GRU cell (42 -> width) and a linear output layer (width -> 42) with MC dropout."""
 
-    def __init__(self, width: int = 128, dropout: float = 0.5):
+    def __init__(self, width: int = 64, dropout: float = 0.5):
         """Build the network; `width` is the number of GRU hidden units."""
         super().__init__()
         if width < 1 or not 0.0 <= dropout < 1.0:

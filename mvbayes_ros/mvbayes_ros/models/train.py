@@ -27,7 +27,7 @@ from .subtraction_net import evaluate_subtraction, SubtractionNet, synthetic_bat
 FILE_NAMES = {'motion': 'motion_gru', 'generator': 'pose_generator',
               'subtraction': 'subtraction'}
 DEFAULTS = {  # per model; command-line options override them
-    'motion': {'steps': 6000, 'width': 128, 'dropout': 0.5, 'batch': 64, 'lr': 1e-3,
+    'motion': {'steps': 6000, 'width': 64, 'dropout': 0.5, 'batch': 64, 'lr': 1e-3,
                'huber_delta': 0.02},
     'generator': {'steps': 6000, 'width': 256, 'dropout': 0.5, 'batch': 256, 'lr': 1e-3,
                   'huber_delta': 0.1},
