@@ -3,7 +3,9 @@
 Speed: for every network input width and camera count, one frame of C camera images
 (``--image-size``, default Shelf's 1032 x 776) goes through `PartNetwork.fields` (resize and
 normalise, one batched onnxruntime call, resampling and the 14-joint mapping); printed is the
-median over ``--repeats`` frames after a warm-up, split into prepare / inference / map.
+median over ``--repeats`` frames after a warm-up, split into prepare / inference / map, and
+the process CPU time per frame (with ``--threads 1`` the single-core cost, which stays
+meaningful when other processes share the machine; wall times then do not).
 
 Accuracy: matplotlib's grace_hopper.jpg with joints read off by hand (the points of
 test_vision_photo.py), shrunk by ``--person-scale`` and pasted into an image of
@@ -21,6 +23,7 @@ from pathlib import Path
 import platform
 import statistics
 import sys
+import time
 from typing import Dict, List
 
 import cv2
@@ -69,8 +72,9 @@ def time_frames(network: PartNetwork, images, repeats: int) -> Dict[str, float]:
     network.fields(images)
     samples = []
     for _ in range(repeats):
+        cpu = time.process_time()
         network.fields(images)
-        samples.append(dict(network.last_timing_ms))
+        samples.append(dict(network.last_timing_ms, cpu=1e3 * (time.process_time() - cpu)))
     return {key: statistics.median(s[key] for s in samples) for key in samples[0]}
 
 
@@ -125,7 +129,8 @@ def main(argv=None) -> int:
         return 1
     rng = np.random.default_rng(0)
     images = scene_images(args.image_size, max(args.cameras), args.person_scale, rng)
-    print(f'model {model}; images {args.image_size[0]}x{args.image_size[1]}; '
+    print(f'load average {os.getloadavg()[0]:.1f}; model {model}; '
+          f'images {args.image_size[0]}x{args.image_size[1]}; '
           f'{os.cpu_count()} CPU cores ({platform.processor() or platform.machine()}); '
           f'threads {args.threads or "default"}')
     rows = []
@@ -144,7 +149,8 @@ def main(argv=None) -> int:
                          'providers': network.providers})
             print(f'input {width:4d}x{size[1]:<4d} cameras {cameras}: '
                   f"{timing['total']:7.1f} ms/frame (prepare {timing['prepare']:.1f}, "
-                  f"inference {timing['inference']:.1f}, map {timing['map']:.1f}); "
+                  f"inference {timing['inference']:.1f}, map {timing['map']:.1f}; "
+                  f"CPU {timing['cpu']:.0f} ms); "
                   f'joints {found}/{total} within {args.tolerance:g} px, mean error '
                   f'{error:.1f} px')
     if args.json:
