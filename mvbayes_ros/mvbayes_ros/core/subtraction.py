@@ -6,6 +6,7 @@ map. Masks of several people are a union, so all tracked people are removed in o
 """
 import math
 
+import numpy as np
 import torch
 
 
@@ -13,9 +14,10 @@ class AnalyticSubtractor:
     """Masks (camera, joint) maps around the projected joints of all samples.
 
     The initialisation only needs the peaks of the subtracted maps, so the tracker asks for
-    `suppress_peaks` instead: the peaks of the original maps that lie outside every mask. That
-    is the same set minus the spurious maxima a mask edge cuts into a peak's slope, and costs
-    a distance test per peak instead of a pass over every map.
+    `suppress_peaks` instead: the peaks of the original maps that lie outside the window around
+    each person's median projected sample joint. That skips the spurious maxima a mask edge
+    cuts into a peak's slope, keeps the peaks of people next to an uncertain track, and costs a
+    distance test per peak instead of a pass over every map.
     """
 
     def __init__(self, radius_px: float = 12.0):
@@ -60,18 +62,24 @@ class AnalyticSubtractor:
 
     def suppress_peaks(self, peaks, joints_uv_list, stride):
         """Keep the peak rows [camera, joint, u, v, score] outside every person's mask."""
+        return peaks[~self.explained_peaks(peaks, joints_uv_list, stride)]
+
+    def explained_peaks(self, peaks, joints_uv_list, stride) -> np.ndarray:
+        """Mask of the peak rows that lie inside some person's window."""
         if len(peaks) == 0 or not joints_uv_list:
-            return peaks
+            return np.zeros(len(peaks), bool)
         cam = torch.as_tensor(peaks[:, 0]).long()
         joint = torch.as_tensor(peaks[:, 1]).long()
         uv = torch.as_tensor(peaks[:, 2:4], dtype=torch.float32)
         # Square window, as in the map version: cell distance per axis within the radius.
         radius_cells = math.ceil(self.radius_px / float(stride.min()))
         keep = torch.ones(len(peaks), dtype=torch.bool)
+        peak_cells = torch.round(uv / stride.cpu()[cam][:, None])
         for joints_uv in joints_uv_list:
-            near = joints_uv[cam, :, joint].cpu()                     # (P, N, 2) pixels
-            cells = torch.round(near / stride.cpu()[cam][:, None, None])
-            peak_cells = torch.round(uv / stride.cpu()[cam][:, None])[:, None]
+            # The median of the projected samples: an uncertain (spread-out) track must not
+            # hide the peaks of everyone around it, only the ones where it is.
+            centre = joints_uv.nanmedian(dim=1).values.cpu()          # (C, J, 2)
+            cells = torch.round(centre[cam, joint] / stride.cpu()[cam][:, None])
             inside = ((cells - peak_cells).abs() <= radius_cells).all(-1)  # NaN -> False
-            keep &= ~inside.any(1)
-        return peaks[keep.numpy()]
+            keep &= ~inside
+        return ~keep.numpy()
