@@ -110,3 +110,17 @@ def test_output_offset_makes_mirrored_images_agree(photo, model_path):
                           input_width=512)
     assert abs(flip_disagreement(with_offset, photo)) < 1.5
     assert flip_disagreement(without, photo) < -4.0  # twice the missing offset, about -7
+
+
+def test_cameras_of_different_sizes_share_one_batch(photo, model_path):
+    """A full-size and a half-size copy in one call: same peaks, in each image's pixels."""
+    network = PartNetwork(model_path, input_width=256)
+    half = cv2.resize(photo, (256, 300), interpolation=cv2.INTER_AREA)
+    full_fields, half_fields = network.fields([photo, half])
+    assert (full_fields.stride, half_fields.stride) == (16.0, 8.0)
+    assert full_fields.conf.shape == (14, 38, 32) and half_fields.conf.shape == (14, 38, 32)
+    for name, point in dict(FACE, **BODY).items():
+        joint = JOINT_INDEX['nose' if name in FACE else name]
+        full_peak, _ = nearest_peak(full_fields.conf[joint], 16.0, point)
+        half_peak, _ = nearest_peak(half_fields.conf[joint], 8.0, np.array(point) / 2)
+        assert np.linalg.norm(full_peak - 2 * half_peak) < 4.0, name
