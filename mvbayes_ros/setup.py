@@ -50,6 +50,8 @@ setup(
             'evaluate_models = mvbayes_ros.tools.evaluate_models:main',
             'train_models = mvbayes_ros.models.train:main',
             'convert_dataset = mvbayes_ros.tools.convert_dataset:main',
+            'tracking_benchmark = mvbayes_ros.tools.tracking_benchmark:main',
+            'part_network_benchmark = mvbayes_ros.tools.part_network_benchmark:main',
         ],
     },
 )
