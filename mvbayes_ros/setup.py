@@ -24,6 +24,24 @@ def shipped_package_files():
     return sorted(shipped)
 
 
+def bundled_data_files():
+    """Install the repository's top-level data/ (Shelf, format samples) to share/<pkg>/data.
+
+    The data lives beside the packages so that both the source checkout and an installed copy
+    find it (`mvbayes_ros.data.paths`); it is installed only when building from a checkout.
+    """
+    here = os.path.dirname(os.path.abspath(__file__))
+    root = os.path.join(here, '..', 'data')
+    entries = []
+    for directory, subdirectories, filenames in os.walk(root):
+        subdirectories.sort()
+        files = sorted(os.path.relpath(os.path.join(directory, f), here) for f in filenames)
+        if files:
+            target = os.path.join('share', PACKAGE_NAME, 'data', os.path.relpath(directory, root))
+            entries.append((os.path.normpath(target), files))
+    return entries
+
+
 setup(
     name=PACKAGE_NAME,
     version='0.1.0',
@@ -33,7 +51,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE_NAME]),
         ('share/' + PACKAGE_NAME, ['package.xml']),
         ('share/' + PACKAGE_NAME + '/config', sorted(glob('config/*.yaml'))),
-    ],
+    ] + bundled_data_files(),
     install_requires=['setuptools'],
     zip_safe=False,
     maintainer='mvbayes_ros maintainers',
