@@ -70,6 +70,8 @@ setup(
             'convert_dataset = mvbayes_ros.tools.convert_dataset:main',
             'tracking_benchmark = mvbayes_ros.tools.tracking_benchmark:main',
             'part_network_benchmark = mvbayes_ros.tools.part_network_benchmark:main',
+            'part_fields = mvbayes_ros.ros.part_fields_node:main',
+            'part_fields_bandwidth = mvbayes_ros.tools.part_fields_bandwidth:main',
         ],
     },
 )

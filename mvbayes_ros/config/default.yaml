@@ -21,6 +21,7 @@ mvbayes_tracker:
     sync_camera_timeout: 1.0
     sync_jump_threshold: 1.0
     sync_assume_ordered: true
+    clock_offset_tolerance: 0.1
     qos_reliability: best_effort
     qos_depth: 5
     confidence_threshold: 0.1

@@ -93,6 +93,10 @@ NODE_PARAMETERS: Tuple[ParameterSpec, ...] = (
     ParameterSpec('sync_assume_ordered', P.PARAMETER_BOOL, True,
                   'Each camera delivers in stamp order: do not wait for a camera that already '
                   'sent a later frame. Set false when producers deliver out of order.'),
+    ParameterSpec('clock_offset_tolerance', P.PARAMETER_DOUBLE, 0.1,
+                  "Warn when a camera's stamps run more than this (s) off the other cameras' "
+                  '(median arrival time minus stamp): unsynchronised machine clocks or a '
+                  'much slower producer. 0: no check.', value_range=(0.0, 3600.0)),
     ParameterSpec('qos_reliability', P.PARAMETER_STRING, 'best_effort',
                   'Reliability of the camera input subscriptions (best_effort = sensor-data '
                   'QoS, which also matches reliable publishers).',

@@ -290,3 +290,63 @@ class StampSynchronizer:
             self.stats.groups_complete += 1
         return SyncGroup(anchor, {c: m.message for c, m in members.items()},
                          {c: m.stamp_ns for c, m in members.items()}, missing, reason)
+
+
+class ClockOffsetMonitor:
+    """Detect a camera whose stamps run off the others' (clock offset between machines).
+
+    Per camera it keeps the median, over its last ``window`` messages, of arrival time minus
+    header stamp; that is the camera's clock offset plus its delivery latency, on whatever
+    arrival clock the caller uses (only differences between cameras matter, so bag stamps and
+    a monotonic clock work). A camera whose median differs from the median over all reporting
+    cameras by more than ``tolerance`` seconds is out of tolerance: :meth:`observe` returns a
+    warning once when it leaves the tolerance and a note once when it is back. ``tolerance``
+    0 switches the monitor off.
+    """
+
+    def __init__(self, cameras: Sequence[Hashable], tolerance: float, window: int = 25,
+                 min_samples: int = 5):
+        """Create a monitor for the cameras; tolerance in seconds (0: off)."""
+        if not (math.isfinite(tolerance) and tolerance >= 0):
+            raise ValueError(f'tolerance must be finite and >= 0, got {tolerance}')
+        self.tolerance = float(tolerance)
+        self.min_samples = int(min_samples)
+        self._samples = {c: deque(maxlen=int(window)) for c in cameras}
+        self._offending = set()
+        self.exceeded: Counter = Counter()   # camera -> times it left the tolerance
+
+    def offsets(self) -> Dict[Hashable, float]:
+        """Camera -> its median (arrival - stamp) minus the median over cameras (s)."""
+        medians = {c: float(sorted(s)[len(s) // 2]) for c, s in self._samples.items()
+                   if len(s) >= self.min_samples}
+        if len(medians) < 2:
+            return {}
+        values = sorted(medians.values())
+        reference = values[len(values) // 2] if len(values) % 2 else \
+            0.5 * (values[len(values) // 2 - 1] + values[len(values) // 2])
+        return {c: m - reference for c, m in medians.items()}
+
+    def observe(self, camera: Hashable, stamp_ns: int, now: float) -> Optional[SyncEvent]:
+        """Record one message; return an event when the camera leaves or re-enters tolerance."""
+        if not self.tolerance or camera not in self._samples:
+            return None
+        self._samples[camera].append(now - int(stamp_ns) / NANOSECONDS)
+        offset = self.offsets().get(camera)
+        if offset is None:
+            return None
+        if abs(offset) > self.tolerance and camera not in self._offending:
+            self._offending.add(camera)
+            self.exceeded[camera] += 1
+            behind = 'behind' if offset > 0 else 'ahead of'
+            return SyncEvent(
+                'clock_offset', camera,
+                f'camera {camera}: header stamps run {abs(offset):.3f} s {behind} the other '
+                f'cameras (tolerance clock_offset_tolerance={self.tolerance:g} s): the clocks '
+                'of the machines are not synchronised (chrony/PTP) or this camera is that '
+                'much more delayed; frames are grouped by stamp within sync_slop only')
+        if abs(offset) <= 0.5 * self.tolerance and camera in self._offending:
+            self._offending.discard(camera)
+            return SyncEvent('clock_offset_ok', camera,
+                             f'camera {camera}: stamps back within {self.tolerance:g} s of the '
+                             f'other cameras (offset {offset:+.3f} s)')
+        return None

@@ -36,7 +36,7 @@ from .conversions import (check_camera_info, InvalidMessage, part_fields_from_ms
 from .diagnostics import TrackerDiagnostics
 from .markers import SkeletonMarkers
 from .parameters import build_params, camera_namespaces, declare_parameters
-from .sync import StampSynchronizer
+from .sync import ClockOffsetMonitor, StampSynchronizer
 from ..core.build import build_tracker
 from ..core.cameras import CameraRig, load_calibration
 from ..core.fields import FrameFields
@@ -97,6 +97,25 @@ def resolve_calibration_path(path: str) -> Path:
     return shared if shared.exists() else candidate
 
 
+def load_part_network(path: str, device: str, num_threads: int, user: str):
+    """Load the 2D network (vision.part_network) for user (e.g. "input_mode 'images'").
+
+    Shared by the tracker's image mode and the part_fields node; raises StartupError saying
+    what to set when the path is empty or the model cannot be loaded.
+    """
+    from ..vision.model_store import default_model_path
+    from ..vision.part_network import PartNetwork
+    if not path:
+        raise StartupError(
+            f'{user} needs the 2D part-field network: set part_network_model_path '
+            f'(scripts/setup.sh converts the default network to {default_model_path()})')
+    try:
+        return PartNetwork(resolve_calibration_path(path), device=device,
+                           num_threads=num_threads)
+    except (OSError, ValueError, ImportError) as err:
+        raise StartupError(f'{user} needs the 2D part-field network: {err}') from err
+
+
 def input_qos(reliability: str, depth: int) -> QoSProfile:
     """Return the camera input QoS: sensor-data (best effort) by default, or reliable."""
     if reliability == 'best_effort':
@@ -134,6 +153,8 @@ class TrackerNode(Node):
             max_delay=values['sync_max_delay'], camera_timeout=values['sync_camera_timeout'],
             jump_threshold=values['sync_jump_threshold'],
             assume_ordered=values['sync_assume_ordered'])
+        self.clock_offsets = ClockOffsetMonitor(self.camera_names,
+                                                values['clock_offset_tolerance'])
         self.diagnostics = TrackerDiagnostics(self.camera_names, node_name=NODE_NAME)
         self.markers = SkeletonMarkers(self.confidence_threshold,
                                        lifetime=values['marker_lifetime'],
@@ -188,19 +209,8 @@ class TrackerNode(Node):
         """Return the 2D network of input_mode 'images' (vision.part_network), else None."""
         if values['input_mode'] != 'images':
             return None
-        from ..vision.model_store import default_model_path
-        from ..vision.part_network import PartNetwork
-        path = values['part_network_model_path']
-        if not path:
-            raise StartupError(
-                "input_mode 'images' needs the 2D part-field network: set "
-                'part_network_model_path (scripts/setup.sh converts the default network to '
-                f'{default_model_path()})')
-        try:
-            return PartNetwork(resolve_calibration_path(path), device=values['device'],
-                               num_threads=values['num_threads'])
-        except (OSError, ValueError, ImportError) as err:
-            raise StartupError(f"input_mode 'images' needs the 2D part-field network: {err}")
+        return load_part_network(values['part_network_model_path'], values['device'],
+                                 values['num_threads'], "input_mode 'images'")
 
     @staticmethod
     def _check_device(values):
@@ -237,6 +247,7 @@ class TrackerNode(Node):
                          f'camera {camera}: part fields of a {given[0]}x{given[1]} image, but '
                          f'the calibration is {expected[0]}x{expected[1]}; rejected', now)
             return
+        self._check_clock_offset(camera, msg, now)
         groups = self.sync.add(camera, stamp_to_ns(msg.header.stamp),
                                (fields, msg.header.stamp, now), now)
         self._handle(groups)
@@ -252,9 +263,17 @@ class TrackerNode(Node):
         except ImageError as err:
             self._reject(camera, err.reason, f'camera {camera}: image rejected: {err}', now)
             return
+        self._check_clock_offset(camera, msg, now)
         groups = self.sync.add(camera, stamp_to_ns(msg.header.stamp),
                                (image, msg.header.stamp, now), now)
         self._handle(groups)
+
+    def _check_clock_offset(self, camera: str, msg, now: float):
+        event = self.clock_offsets.observe(camera, stamp_to_ns(msg.header.stamp), now)
+        if event is not None and event.kind == 'clock_offset':
+            self.get_logger().warning(event.detail)
+        elif event is not None:
+            self.get_logger().info(event.detail)
 
     def _on_camera_info(self, camera: str, msg):
         now = time.monotonic()
