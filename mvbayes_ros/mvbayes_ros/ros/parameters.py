@@ -5,55 +5,22 @@ The tracking hyper-parameters are generated from the fields of ``core.tracker.Tr
 ranges live here, in ``TRACKER_RANGES``, and a test checks that every numeric field has one, so
 the node can never drift from the core.
 """
-from dataclasses import dataclass, fields
+from dataclasses import fields
 import re
 import typing
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Sequence, Tuple
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.parameter import Parameter
 
-from .conversions import camera_namespace
+from .node_common import camera_namespaces, ParameterSpec  # noqa: F401 - re-exported
 from ..core.build import CHOICES, MODEL_PARAMETERS
 from ..core.tracker import TrackerConfig
 
 TRACKER_PREFIX = 'tracker.'
 _ROS_TOKEN = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
 _DEVICE = re.compile(r'^(cpu|cuda(:\d+)?|mps)$')
-
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One declared parameter."""
-
-    name: str
-    ros_type: int              # rcl_interfaces ParameterType.PARAMETER_*
-    default: Any               # None: no default (required, or 'unset' for optional arrays)
-    description: str
-    value_range: Optional[Tuple[float, float]] = None
-    choices: Optional[Tuple[str, ...]] = None
-    required: bool = False
-
-    def descriptor(self) -> ParameterDescriptor:
-        """Build the descriptor: type, description, range and read-only flag."""
-        text = self.description
-        if self.choices:
-            text += f" One of: {', '.join(self.choices)}."
-        descriptor = ParameterDescriptor(name=self.name, type=self.ros_type, description=text,
-                                         read_only=True)
-        if self.value_range is not None:
-            low, high = self.value_range
-            if self.ros_type == ParameterType.PARAMETER_INTEGER:
-                descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high),
-                                                         step=1)]
-            else:
-                descriptor.floating_point_range = [FloatingPointRange(
-                    from_value=float(low), to_value=float(high), step=0.0)]
-        if self.choices:
-            descriptor.additional_constraints = f"one of {', '.join(self.choices)}"
-        return descriptor
 
 
 P = ParameterType
@@ -275,18 +242,6 @@ def validate(values: Dict[str, Any]):
         tracker_config(values)
     except (TypeError, ValueError) as err:
         raise ValueError(f'tracker parameters: {err}') from err
-
-
-def camera_namespaces(values: Dict[str, Any]) -> List[str]:
-    """Topic namespace per camera, from camera_namespaces or the naming rule."""
-    cameras = [str(c) for c in values['cameras']]
-    given = values.get('camera_namespaces')
-    if not given:
-        return [camera_namespace(c) for c in cameras]
-    if len(given) != len(cameras):
-        raise ValueError(f'parameter camera_namespaces has {len(given)} entries for '
-                         f'{len(cameras)} cameras')
-    return [str(n).rstrip('/') for n in given]
 
 
 def tracker_config(values: Dict[str, Any]) -> TrackerConfig:

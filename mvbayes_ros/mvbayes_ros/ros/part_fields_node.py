@@ -26,15 +26,16 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from mvbayes_msgs.msg import PartFields as PartFieldsMsg
 import numpy as np
 from rcl_interfaces.msg import ParameterType
-from rclpy.exceptions import InvalidTopicNameException, ParameterException
+from rclpy.exceptions import (InvalidTopicNameException, ParameterException,
+                              ParameterUninitializedException)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
 from .conversions import part_fields_to_msg, stamp_to_ns
-from .parameters import camera_namespaces, ParameterSpec
-from .tracker_node import input_qos, load_part_network, StartupError, ThrottledWarnings
+from .node_common import (camera_namespaces, input_qos, load_part_network, ParameterSpec,
+                          StartupError, ThrottledWarnings)
 from ..core.fields import PartFields
 
 NODE_NAME = 'mvbayes_part_fields'
@@ -157,7 +158,10 @@ def declare(node) -> Dict[str, object]:
     for spec in PARAMETERS:
         default = spec.default if spec.default is not None else Parameter.Type(spec.ros_type)
         node.declare_parameter(spec.name, default, spec.descriptor())
-        value = node.get_parameter(spec.name).value
+        try:
+            value = node.get_parameter(spec.name).value
+        except ParameterUninitializedException:
+            value = None
         if hasattr(value, 'tolist'):
             value = value.tolist()
         values[spec.name] = list(value) if isinstance(value, (list, tuple)) else value
@@ -208,11 +212,11 @@ class PartFieldsNode(Node):
                                           if values['output_reliability'] == 'reliable'
                                           else ReliabilityPolicy.BEST_EFFORT))
         in_qos = input_qos(values['input_reliability'], values['input_depth'])
-        self._publishers = {}
+        self._field_pubs = {}
         try:
             for camera, namespace in zip(self.cameras, self.namespaces):
                 base = '/' + namespace.strip('/')
-                self._publishers[camera] = self.create_publisher(
+                self._field_pubs[camera] = self.create_publisher(
                     PartFieldsMsg, f'{base}/part_fields', out_qos)
                 self.create_subscription(Image, f'{base}/image_raw',
                                          lambda msg, c=camera: self._on_image(c, msg), in_qos)
@@ -289,7 +293,7 @@ class PartFieldsNode(Node):
             height, width = pending.image.shape[:2]
             msg = encode_fields(result, (width, height), pending.header, self.encoding,
                                 self.downsample)
-            self._publishers[camera].publish(msg)
+            self._field_pubs[camera].publish(msg)
             self.published[camera] += 1
             self.bytes_sent[camera] += message_bytes(msg)
             self._latency_ms.append(1e3 * (time.monotonic() - pending.arrival))

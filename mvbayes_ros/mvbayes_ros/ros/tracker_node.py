@@ -13,10 +13,9 @@ Extrinsics and intrinsics come from the calibration file; camera_info is checked
 Everything runs in one single-threaded executor, so processing is deterministic: a frame is
 tracked in the callback whose message completes it (or in the synchroniser's timer).
 """
-from pathlib import Path
 import sys
 import time
-from typing import Dict, Hashable, List, Tuple
+from typing import Dict, List, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 from mvbayes_msgs.msg import PartFields as PartFieldsMsg
@@ -26,7 +25,6 @@ from rclpy.exceptions import InvalidTopicNameException, ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.logging import get_logger
 from rclpy.node import Node
-from rclpy.qos import (HistoryPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy)
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
@@ -35,6 +33,8 @@ from .conversions import (check_camera_info, InvalidMessage, part_fields_from_ms
                           skeleton_array_msg, stamp_to_ns)
 from .diagnostics import TrackerDiagnostics
 from .markers import SkeletonMarkers
+from .node_common import (input_qos, load_part_network, resolve_calibration_path,  # noqa: F401
+                          StartupError, ThrottledWarnings)
 from .parameters import build_params, camera_namespaces, declare_parameters
 from .sync import ClockOffsetMonitor, StampSynchronizer
 from ..core.build import build_tracker
@@ -47,34 +47,6 @@ MARKERS_TOPIC = '/mvbayes/markers'
 DIAGNOSTICS_TOPIC = '/diagnostics'
 
 
-class StartupError(RuntimeError):
-    """The node cannot start with its parameters; the message says why."""
-
-
-class ThrottledWarnings:
-    """Warn at most once per period per key, telling how many were suppressed."""
-
-    def __init__(self, logger, period: float):
-        """Wrap a logger; period is in seconds of the monotonic clock."""
-        self.logger = logger
-        self.period = float(period)
-        self._last: Dict[Hashable, float] = {}
-        self._suppressed: Dict[Hashable, int] = {}
-
-    def warn(self, key: Hashable, message: str, now: float) -> bool:
-        """Log message unless the same key was logged within the period; True if logged."""
-        last = self._last.get(key)
-        if last is not None and now - last < self.period:
-            self._suppressed[key] = self._suppressed.get(key, 0) + 1
-            return False
-        suppressed = self._suppressed.pop(key, 0)
-        if suppressed:
-            message += f' ({suppressed} similar in the last {now - last:.0f} s)'
-        self.logger.warning(message)
-        self._last[key] = now
-        return True
-
-
 def select_cameras(rig: CameraRig, names: List[str]) -> CameraRig:
     """Sub-rig with the named cameras in the given order."""
     missing = [n for n in names if n not in rig.names]
@@ -82,50 +54,6 @@ def select_cameras(rig: CameraRig, names: List[str]) -> CameraRig:
         raise StartupError(f'cameras {missing} are not in the calibration file '
                            f'(it has {rig.names})')
     return CameraRig([rig.cameras[rig.names.index(n)] for n in names])
-
-
-def resolve_calibration_path(path: str) -> Path:
-    """Absolute path as is; a relative one from the working directory, else package share."""
-    candidate = Path(path).expanduser()
-    if candidate.is_absolute() or candidate.exists():
-        return candidate
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        shared = Path(get_package_share_directory('mvbayes_ros')) / candidate
-    except (ImportError, LookupError, ValueError):
-        return candidate
-    return shared if shared.exists() else candidate
-
-
-def load_part_network(path: str, device: str, num_threads: int, user: str):
-    """Load the 2D network (vision.part_network) for user (e.g. "input_mode 'images'").
-
-    Shared by the tracker's image mode and the part_fields node; raises StartupError saying
-    what to set when the path is empty or the model cannot be loaded.
-    """
-    from ..vision.model_store import default_model_path
-    from ..vision.part_network import PartNetwork
-    if not path:
-        raise StartupError(
-            f'{user} needs the 2D part-field network: set part_network_model_path '
-            f'(scripts/setup.sh converts the default network to {default_model_path()})')
-    try:
-        return PartNetwork(resolve_calibration_path(path), device=device,
-                           num_threads=num_threads)
-    except (OSError, ValueError, ImportError) as err:
-        raise StartupError(f'{user} needs the 2D part-field network: {err}') from err
-
-
-def input_qos(reliability: str, depth: int) -> QoSProfile:
-    """Return the camera input QoS: sensor-data (best effort) by default, or reliable."""
-    if reliability == 'best_effort':
-        profile = QoSProfile(depth=depth)
-        profile.history = qos_profile_sensor_data.history
-        profile.reliability = qos_profile_sensor_data.reliability
-        profile.durability = qos_profile_sensor_data.durability
-        return profile
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.RELIABLE)
 
 
 class TrackerNode(Node):

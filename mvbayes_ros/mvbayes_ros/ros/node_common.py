@@ -1,0 +1,131 @@
+"""What the ROS nodes of the package share, without the tracker's imports (no torch).
+
+The part_fields node imports only this, conversions and the vision code, so a machine that only
+computes part fields does not load the tracker; the tracker node and parameters re-export
+these names.
+"""
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Dict, Hashable, List, Optional, Tuple
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import ParameterType
+from rclpy.qos import HistoryPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+
+from .conversions import camera_namespace
+
+
+class StartupError(RuntimeError):
+    """The node cannot start with its parameters; the message says why."""
+
+
+class ThrottledWarnings:
+    """Warn at most once per period per key, telling how many were suppressed."""
+
+    def __init__(self, logger, period: float):
+        """Wrap a logger; period is in seconds of the monotonic clock."""
+        self.logger = logger
+        self.period = float(period)
+        self._last: Dict[Hashable, float] = {}
+        self._suppressed: Dict[Hashable, int] = {}
+
+    def warn(self, key: Hashable, message: str, now: float) -> bool:
+        """Log message unless the same key was logged within the period; True if logged."""
+        last = self._last.get(key)
+        if last is not None and now - last < self.period:
+            self._suppressed[key] = self._suppressed.get(key, 0) + 1
+            return False
+        suppressed = self._suppressed.pop(key, 0)
+        if suppressed:
+            message += f' ({suppressed} similar in the last {now - last:.0f} s)'
+        self.logger.warning(message)
+        self._last[key] = now
+        return True
+
+
+def resolve_calibration_path(path: str) -> Path:
+    """Absolute path as is; a relative one from the working directory, else package share."""
+    candidate = Path(path).expanduser()
+    if candidate.is_absolute() or candidate.exists():
+        return candidate
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        shared = Path(get_package_share_directory('mvbayes_ros')) / candidate
+    except (ImportError, LookupError, ValueError):
+        return candidate
+    return shared if shared.exists() else candidate
+
+
+def load_part_network(path: str, device: str, num_threads: int, user: str):
+    """Load the 2D network (vision.part_network) for user (e.g. "input_mode 'images'").
+
+    Shared by the tracker's image mode and the part_fields node; raises StartupError saying
+    what to set when the path is empty or the model cannot be loaded.
+    """
+    from ..vision.model_store import default_model_path
+    from ..vision.part_network import PartNetwork
+    if not path:
+        raise StartupError(
+            f'{user} needs the 2D part-field network: set part_network_model_path '
+            f'(scripts/setup.sh converts the default network to {default_model_path()})')
+    try:
+        return PartNetwork(resolve_calibration_path(path), device=device,
+                           num_threads=num_threads)
+    except (OSError, ValueError, ImportError) as err:
+        raise StartupError(f'{user} needs the 2D part-field network: {err}') from err
+
+
+def input_qos(reliability: str, depth: int) -> QoSProfile:
+    """Return the camera input QoS: sensor-data (best effort) by default, or reliable."""
+    if reliability == 'best_effort':
+        profile = QoSProfile(depth=depth)
+        profile.history = qos_profile_sensor_data.history
+        profile.reliability = qos_profile_sensor_data.reliability
+        profile.durability = qos_profile_sensor_data.durability
+        return profile
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE)
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One declared parameter."""
+
+    name: str
+    ros_type: int              # rcl_interfaces ParameterType.PARAMETER_*
+    default: Any               # None: no default (required, or 'unset' for optional arrays)
+    description: str
+    value_range: Optional[Tuple[float, float]] = None
+    choices: Optional[Tuple[str, ...]] = None
+    required: bool = False
+
+    def descriptor(self) -> ParameterDescriptor:
+        """Build the descriptor: type, description, range and read-only flag."""
+        text = self.description
+        if self.choices:
+            text += f" One of: {', '.join(self.choices)}."
+        descriptor = ParameterDescriptor(name=self.name, type=self.ros_type, description=text,
+                                         read_only=True)
+        if self.value_range is not None:
+            low, high = self.value_range
+            if self.ros_type == ParameterType.PARAMETER_INTEGER:
+                descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high),
+                                                         step=1)]
+            else:
+                descriptor.floating_point_range = [FloatingPointRange(
+                    from_value=float(low), to_value=float(high), step=0.0)]
+        if self.choices:
+            descriptor.additional_constraints = f"one of {', '.join(self.choices)}"
+        return descriptor
+
+
+def camera_namespaces(values: Dict[str, Any]) -> List[str]:
+    """Topic namespace per camera, from camera_namespaces or the naming rule."""
+    cameras = [str(c) for c in values['cameras']]
+    given = values.get('camera_namespaces')
+    if not given:
+        return [camera_namespace(c) for c in cameras]
+    if len(given) != len(cameras):
+        raise ValueError(f'parameter camera_namespaces has {len(given)} entries for '
+                         f'{len(cameras)} cameras')
+    return [str(n).rstrip('/') for n in given]
