@@ -15,13 +15,12 @@ import sys
 import threading
 import time
 
-import numpy as np
-
 from mvbayes_ros.core.fields import PartFields
 from mvbayes_ros.data.synthetic import make_ring_rig, SceneConfig, SyntheticScene
 from mvbayes_ros.ros.conversions import camera_namespace
 from mvbayes_ros.vision import field_codec
 from mvbayes_ros.vision.images import encode_raw
+import numpy as np
 
 PACKAGE_SOURCE_DIR = Path(__file__).resolve().parent.parent
 FPS = 25.0

@@ -13,8 +13,8 @@ import pytest
 pytest.importorskip('mvbayes_msgs.msg', reason='mvbayes_msgs is not built or not sourced '
                     '(bash scripts/setup.sh && source scripts/env.sh)')
 
-from distributed_helpers import (Child, child_env, confirmed_errors, Player,  # noqa: E402
-                                 producer_command, Scene, tracker_command)
+from distributed_helpers import (Child, child_env, confirmed_errors,  # noqa: E402, I100
+                                 Player, producer_command, Scene, tracker_command)
 from mvbayes_msgs.msg import PartFields as PartFieldsMsg  # noqa: E402
 
 NUM_FRAMES = 260
