@@ -12,8 +12,9 @@ Discovery goes to static peers (ROS_STATIC_PEERS, range SUBNET: OFF would switch
 peers off too) and Fast DDS gets a UDP-only profile, so nothing can take the shared-memory
 shortcut between processes of one kernel: every message crosses a veth link, which the byte
 counters of the tracker host's interface show. This namespace's participant is limited to the
-bridge address (interfaceWhiteList), so no discovery traffic leaves through the real network. Needs root and iproute2; skipped otherwise. Nothing outside
-this machine is touched: the addresses are private, the bridge has no uplink.
+bridge address (interfaceWhiteList), so no discovery traffic leaves through the real network.
+Needs root and iproute2; skipped otherwise. Nothing outside this machine is touched: the
+addresses are private, the bridge has no uplink.
 """
 import os
 import shutil
