@@ -58,6 +58,7 @@ mvbayes_tracker:
       epipolar_threshold_px: 15.0
       reprojection_threshold_px: 15.0
       cluster_distance: 0.05
+      cluster_linkage: ward
       paf_threshold: 0.5
       min_joints: 5
       pose_distance_threshold: 0.3

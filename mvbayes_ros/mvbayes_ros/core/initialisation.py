@@ -125,8 +125,8 @@ class PoseInitialiser:
         """Merge redundant 3D points (Ward clustering, threshold eps_j) -> (K, 4) means."""
         if len(points) <= 1:
             return points
-        labels = fcluster(linkage(points[:, :3], method='ward'), self.config.cluster_distance,
-                          criterion='distance')
+        labels = fcluster(linkage(points[:, :3], method=self.config.cluster_linkage),
+                          self.config.cluster_distance, criterion='distance')
         order = np.argsort(labels)
         labels = labels[order]
         pts = points[order]
@@ -158,11 +158,16 @@ class PoseInitialiser:
                     continue
                 used_a.add(ia)
                 used_b.add(ib)
-                self._connect(people, owner, ja, ia, jb, ib)
+                self._connect(people, owner, joints, ja, ia, jb, ib)
         return [p for p in people if (p >= 0).sum() >= cfg.min_joints], joints
 
-    @staticmethod
-    def _connect(people, owner, ja, ia, jb, ib):
+    def _connect(self, people, owner, joints, ja, ia, jb, ib):
+        """Add limb (ja: ia)-(jb: ib) to the people found so far (OpenPose-style greedy).
+
+        Clustering can leave two points for one joint of one person a few centimetres apart;
+        such a near-duplicate counts as the point the person already has, so that limbs that
+        picked different duplicates still join into one person instead of two fragments.
+        """
         person_a, person_b = owner[ja].get(ia), owner[jb].get(ib)
         if person_a is None and person_b is None:
             person = np.full(NUM_JOINTS, -1)
@@ -170,20 +175,29 @@ class PoseInitialiser:
             people.append(person)
             owner[ja][ia] = owner[jb][ib] = len(people) - 1
         elif person_b is None:
-            if people[person_a][jb] < 0:
-                people[person_a][jb] = ib
-                owner[jb][ib] = person_a
+            self._attach(people[person_a], person_a, owner, joints, jb, ib)
         elif person_a is None:
-            if people[person_b][ja] < 0:
-                people[person_b][ja] = ia
-                owner[ja][ia] = person_b
+            self._attach(people[person_b], person_b, owner, joints, ja, ia)
         elif person_a != person_b:
             a, b = people[person_a], people[person_b]
-            if np.all((a < 0) | (b < 0)):   # merge only people without conflicting joints
-                a[b >= 0] = b[b >= 0]
+            both = np.flatnonzero((a >= 0) & (b >= 0))
+            if all(self._duplicates(joints, jt, a[jt], b[jt]) for jt in both):
                 for jt in np.flatnonzero(b >= 0):
+                    if a[jt] < 0:
+                        a[jt] = b[jt]
                     owner[jt][int(b[jt])] = person_a
                 b[:] = -1
+
+    def _attach(self, person, index, owner, joints, joint, point):
+        if person[joint] < 0:
+            person[joint] = point
+            owner[joint][point] = index
+        elif self._duplicates(joints, joint, person[joint], point):
+            owner[joint][point] = index     # an alias of the point the person has
+
+    def _duplicates(self, joints, joint, first, second) -> bool:
+        distance = np.linalg.norm(joints[joint][int(first), :3] - joints[joint][int(second), :3])
+        return distance <= 2.0 * self.config.cluster_distance
 
     def limb_paf_score(self, obs: FrameObservation, limb: int, pa: np.ndarray, pb: np.ndarray):
         """PAF support of every 3D segment pa[i]-pb[k]: mean of the best two cameras' integrals."""

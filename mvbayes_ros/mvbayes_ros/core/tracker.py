@@ -55,7 +55,10 @@ class TrackerConfig:
     reprojection_threshold_px: float = 15.0
     """Maximum reprojection error in pixels of a triangulated joint in both views."""
     cluster_distance: float = 0.05
-    """eps_j: distance threshold in metres of the Ward clustering of 3D joints (authors: 0.05)."""
+    """eps_j: distance threshold in metres of the clustering of 3D joints (authors: 0.05)."""
+    cluster_linkage: str = 'ward'
+    """Linkage of the agglomerative clustering: 'ward' (the authors'), 'average', 'complete',
+    'single' or 'centroid' (scipy.cluster.hierarchy.linkage methods)."""
     paf_threshold: float = 0.5
     """Minimum PAF support (mean of the two best views' line integrals) to connect a limb."""
     min_joints: int = 5
@@ -93,6 +96,8 @@ class TrackerConfig:
                      'reprojection_threshold_px'):
             if not getattr(self, name) > 0:
                 raise ValueError(f'TrackerConfig.{name} must be > 0')
+        if self.cluster_linkage not in ('ward', 'average', 'complete', 'single', 'centroid'):
+            raise ValueError(f'TrackerConfig.cluster_linkage: unknown {self.cluster_linkage!r}')
         if self.estimate_weights not in ('joint', 'pose'):
             raise ValueError("TrackerConfig.estimate_weights must be 'joint' or 'pose'")
         if self.min_joints > NUM_JOINTS:

@@ -127,6 +127,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
 # Allowed values of the string TrackerConfig fields.
 TRACKER_CHOICES: Dict[str, Tuple[str, ...]] = {
     'estimate_weights': ('joint', 'pose'),
+    'cluster_linkage': ('ward', 'average', 'complete', 'single', 'centroid'),
 }
 
 _SCALAR_TYPES = {bool: P.PARAMETER_BOOL, int: P.PARAMETER_INTEGER,
