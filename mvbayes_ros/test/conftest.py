@@ -10,6 +10,8 @@ from pathlib import Path
 import random
 import sys
 
+import pytest
+
 TEST_DIR = Path(__file__).resolve().parent
 PACKAGE_SOURCE_DIR = TEST_DIR.parent
 
@@ -32,3 +34,13 @@ def pytest_configure(config):
     """Register the ament linter marks (on a ROS install ament_lint's plugin does it too)."""
     for mark in ('linter', 'flake8', 'pep257'):
         config.addinivalue_line('markers', f'{mark}: ament code style check')
+
+
+@pytest.fixture(autouse=True)
+def single_torch_thread():
+    """Run torch single-threaded in tests: small ops on a shared CPU are faster that way."""
+    import torch
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)

@@ -167,3 +167,17 @@ def test_shipped_learned_models_track_a_noisy_scene():
         errors += _errors(estimates, frame.joints)
         assert len(estimates) == 3
     assert np.mean(errors) < 0.05
+
+
+def test_cameras_with_lens_distortion_track():
+    from mvbayes_ros.core.cameras import Camera, CameraRig
+    ring = make_ring_rig(4)
+    rig = CameraRig([Camera(c.name, c.K, c.R, c.t, c.width, c.height,
+                            dist=[-0.15, 0.03, 0.001, -0.001, 0.0]) for c in ring.cameras])
+    scene = SyntheticScene(rig, SceneConfig(num_people=2, num_frames=4), seed=9)
+    tracker = build_tracker(rig, FAST)
+    for t in range(4):
+        frame = scene.frame(t)
+        estimates = tracker.step(frame.fields)
+        assert len(estimates) == 2
+        assert max(_errors(estimates, frame.joints)) < 0.05

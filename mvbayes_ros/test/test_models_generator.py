@@ -7,15 +7,6 @@ import pytest
 import torch
 
 
-@pytest.fixture(autouse=True)
-def single_thread():
-    """Run torch single-threaded: tiny ops on a shared CPU are much faster that way."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def _network(seed=0, dropout=0.5):
     torch.manual_seed(seed)
     network = PoseGeneratorNet(width=32, dropout=dropout)

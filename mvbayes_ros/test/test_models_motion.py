@@ -8,15 +8,6 @@ import pytest
 import torch
 
 
-@pytest.fixture(autouse=True)
-def single_thread():
-    """Run torch single-threaded: tiny ops on a shared CPU are much faster that way."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def synthetic_walks(count, frames, seed=0):
     """Rigid random bodies walking in a straight line with swinging joints."""
     rng = np.random.default_rng(seed)

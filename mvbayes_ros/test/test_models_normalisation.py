@@ -9,15 +9,6 @@ import pytest
 import torch
 
 
-@pytest.fixture(autouse=True)
-def single_thread():
-    """Run torch single-threaded: tiny ops on a shared CPU are much faster that way."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def _random_poses(*shape, seed=0):
     generator = torch.Generator().manual_seed(seed)
     return torch.randn(*shape, NUM_JOINTS, 3, generator=generator)

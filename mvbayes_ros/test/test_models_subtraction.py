@@ -6,15 +6,6 @@ import pytest
 import torch
 
 
-@pytest.fixture(autouse=True)
-def single_thread():
-    """Run torch single-threaded: tiny ops on a shared CPU are much faster that way."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def _peak(rows, cols, x, y, sigma=1.0):
     ys, xs = torch.meshgrid(torch.arange(rows).float(), torch.arange(cols).float(),
                             indexing='ij')

@@ -11,15 +11,6 @@ import pytest
 import torch
 
 
-@pytest.fixture(autouse=True)
-def single_thread():
-    """Run torch single-threaded: tiny ops on a shared CPU are much faster that way."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def _held_out_clips():
     """S11 (test subject) clips: the bundled copy, else the full Human3.6M file."""
     try:

@@ -121,9 +121,12 @@ class CameraRig:
         return CameraRig([self.cameras[i] for i in indices])
 
 
-def distort(xy: np.ndarray, dist: np.ndarray) -> np.ndarray:
-    """Apply OpenCV radial/tangential distortion to normalised coordinates (C, N, 2)."""
-    if not np.any(dist):
+def distort(xy, dist, stack=np.stack):
+    """Apply OpenCV radial/tangential distortion to normalised coordinates (C, N, 2).
+
+    Plain arithmetic, so it serves numpy arrays and (with stack=torch.stack) torch tensors.
+    """
+    if stack is np.stack and not np.any(dist):
         return xy
     k1, k2, p1, p2, k3 = [dist[:, i][:, None] for i in range(5)]
     x, y = xy[..., 0], xy[..., 1]
@@ -131,7 +134,7 @@ def distort(xy: np.ndarray, dist: np.ndarray) -> np.ndarray:
     radial = 1 + k1 * r2 + k2 * r2 ** 2 + k3 * r2 ** 3
     xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
     yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
-    return np.stack([xd, yd], axis=-1)
+    return stack([xd, yd], -1)
 
 
 def load_calibration(path, image_size=None) -> CameraRig:

@@ -13,7 +13,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from .cameras import CameraRig
+from .cameras import CameraRig, distort
 from .fields import FrameFields
 from .skeleton import LIMBS
 
@@ -49,21 +49,11 @@ class TorchRig:
         depth = cam[..., 2]
         xy = cam[..., :2] / depth.clamp(min=1e-6)[..., None]
         if self.has_distortion:
-            xy = _distort(xy, dist)
+            xy = distort(xy, dist, torch.stack)
         uv = torch.matmul(xy, K[:, :2, :2].transpose(1, 2)) + K[:, None, :2, 2]
         uv = torch.where((depth > 1e-6)[..., None], uv, torch.full_like(uv, float('nan')))
         c = uv.shape[0]
         return uv.reshape((c,) + shape + (2,)), depth.reshape((c,) + shape)
-
-
-def _distort(xy, dist):
-    k1, k2, p1, p2, k3 = [dist[:, i, None] for i in range(5)]
-    x, y = xy[..., 0], xy[..., 1]
-    r2 = x * x + y * y
-    radial = 1 + k1 * r2 + k2 * r2 ** 2 + k3 * r2 ** 3
-    xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
-    yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
-    return torch.stack([xd, yd], dim=-1)
 
 
 def camera_groups(present: np.ndarray):

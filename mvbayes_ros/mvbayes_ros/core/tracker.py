@@ -279,6 +279,8 @@ class Tracker:
         s, j, _ = samples.shape
         m = offsets.shape[0]
         c = obs.num_cameras
+        if obs.rig.has_distortion:
+            return self._pair_log_confidence_distorted(obs, samples, offsets, pairs)
         slots, used = _slots_per_camera(pairs, c)                  # (C, L) each
         longest = slots.shape[1]
         # Homogeneous grid coordinates: G K [R | t] applied to sample and offset separately.
@@ -302,6 +304,22 @@ class Tracker:
         for camera in range(c):
             score.index_add_(0, slots[camera], values[camera].transpose(0, 1))
         return score
+
+    def _pair_log_confidence_distorted(self, obs, samples, offsets, pairs):
+        """Compute what _pair_log_confidence does, for cameras with lens distortion.
+
+        Distortion is not linear, so every candidate is projected in full (to every camera,
+        then the pair's two are picked): slower, for rigs that need it.
+        """
+        s, j, _ = samples.shape
+        m = offsets.shape[0]
+        points = (samples[:, None] + offsets[None]).reshape(s * m, j, 3)
+        log_conf = torch.log(obs.points_joint_confidence(points) + self.config.eps)
+        log_conf = log_conf.reshape(obs.num_cameras, s, m, j)
+        rows = torch.arange(s, device=self.device)
+        score = log_conf[pairs[:, 0], rows]
+        second = log_conf[pairs[:, 1], rows] * (pairs[:, 1] != pairs[:, 0])[:, None, None]
+        return (score + second).transpose(1, 2)                     # (S, J, M)
 
     # ---------------------------------------------------------------- estimates
     def _estimate(self, obs: FrameObservation):
