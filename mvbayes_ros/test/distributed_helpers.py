@@ -126,7 +126,7 @@ def tracker_command(scene: Scene):
             '-p', f"cameras:=[{', '.join(repr(n) for n in scene.names)}]",
             '-p', f'calibration_file:={scene.calibration}',
             '-p', 'qos_reliability:=reliable', '-p', 'qos_depth:=20',
-            '-p', 'sync_max_delay:=0.3', '-p', 'sync_camera_timeout:=0.6',
+            '-p', 'sync_max_delay:=0.4', '-p', 'sync_camera_timeout:=0.8',
             '-p', 'tracker.num_samples:=100', '-p', 'tracker.refine_samples:=20',
             '-p', 'motion_model:=constant_velocity', '-p', 'pose_generator:=gaussian',
             '-p', 'num_threads:=1', '-p', 'diagnostics_period:=0.3',

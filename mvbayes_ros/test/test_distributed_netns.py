@@ -16,7 +16,9 @@ bridge address (interfaceWhiteList), so no discovery traffic leaves through the 
 Needs root and iproute2; skipped otherwise. Nothing outside this machine is touched: the
 addresses are private, the bridge has no uplink.
 """
+import json
 import os
+from pathlib import Path
 import shutil
 import subprocess
 import sys
@@ -144,6 +146,46 @@ def producer_command(scene):
             '-p', 'queue_depth:=20', '-p', 'num_threads:=1', '-p', 'batch_wait:=0.05']
 
 
+def play(workdir: str, out: str, tracker_netns: str, tracker_interface: str):
+    """Run in a child process in this namespace: play the cameras, record what comes back.
+
+    A process of its own, because Fast DDS reads its XML profile once per process: the
+    test process has used ROS (other test files) before, with other settings.
+    """
+    scene = Scene(Path(workdir), NUM_FRAMES)
+    player = Player(scene, 'mvbayes_test_netns_player')
+
+    def rx_bytes():
+        result = subprocess.run(['ip', 'netns', 'exec', tracker_netns, 'cat',
+                                 f'/sys/class/net/{tracker_interface}/statistics/rx_bytes'],
+                                capture_output=True, text=True, timeout=10, check=True)
+        return int(result.stdout.strip())
+    try:
+        node = player.node
+        player.wait_until(
+            lambda: all(p.get_subscription_count() for p in player.image_pubs)
+            and all(node.count_subscribers(f'/{n}/part_fields') >= 2 for n in scene.namespaces)
+            and node.count_publishers('/mvbayes/skeletons'),
+            STARTUP_TIMEOUT_S, 'producer and tracker across the namespaces')
+        player.spin_for(0.5)
+        rx_before = rx_bytes()
+        for k in range(NUM_FRAMES):
+            player.publish_frame(k)
+            player.spin_for(PERIOD_S)
+        last = NUM_FRAMES - 1
+        player.wait_until(lambda: last in player.tracked([last]), DRAIN_TIMEOUT_S,
+                          'the last frame')
+        tracked = {}
+        for frame, message in player.tracked(range(NUM_FRAMES)).items():
+            ids, errors = confirmed_errors(scene, message)
+            tracked[frame] = [ids, [float(e) for e in errors]]
+        Path(out).write_text(json.dumps({
+            'rx_bytes': rx_bytes() - rx_before, 'tracked': tracked,
+            'fields': {n: len(v) for n, v in player.fields.items()}}))
+    finally:
+        player.close()
+
+
 @pytest.fixture(scope='module')
 def run(tmp_path_factory):
     reason = _netns_unavailable()
@@ -161,54 +203,39 @@ def run(tmp_path_factory):
         whitelist='\n      <interfaceWhiteList><address>'
         f'{hosts.addresses["root"]}</address></interfaceWhiteList>'))
     scene = Scene(workdir, NUM_FRAMES)
-    saved = {k: os.environ.get(k) for k in hosts.env('root', str(root_profile))}
+    (workdir / 'player').mkdir()
+    out = workdir / 'player.json'
     children = []
-    result = {'scene': scene}
-    player = None
+    result = {}
     try:
         tracker = Child('tracker', tracker_command(scene),
                         child_env(hosts.env('tracker', str(profile))), hosts.prefix('tracker'))
         producer = Child('producer', producer_command(scene),
                          child_env(hosts.env('cameras', str(profile))), hosts.prefix('cameras'))
         children = [tracker, producer]
-        os.environ.update(hosts.env('root', str(root_profile)))
-        player = Player(scene, 'mvbayes_test_netns_player')
-        node = player.node
-        player.wait_until(
-            lambda: all(p.get_subscription_count() for p in player.image_pubs)
-            and all(node.count_subscribers(f'/{n}/part_fields') >= 2 for n in scene.namespaces)
-            and node.count_publishers('/mvbayes/skeletons'),
-            STARTUP_TIMEOUT_S, 'producer and tracker across the namespaces', children)
-        player.spin_for(0.5)
-        rx_before = hosts.rx_bytes('tracker')
-        for k in range(NUM_FRAMES):
-            player.publish_frame(k)
-            player.spin_for(PERIOD_S)
-        last = NUM_FRAMES - 1
-        player.wait_until(lambda: last in player.tracked([last]), DRAIN_TIMEOUT_S,
-                          'the last frame', children)
-        result['rx_bytes'] = hosts.rx_bytes('tracker') - rx_before
-        result['player'] = player
+        player = Child('player', [sys.executable, __file__, str(workdir / 'player'), str(out),
+                                  hosts.names['tracker'], hosts.interfaces['tracker']],
+                       child_env(hosts.env('root', str(root_profile))))
+        children.append(player)
+        try:
+            player.process.wait(timeout=STARTUP_TIMEOUT_S + NUM_FRAMES * 0.2 + DRAIN_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            player.kill()
+        assert player.process.returncode == 0 and out.is_file(), \
+            '\n'.join(f'--- {c.name}:\n{c.output[-2000:]}' for c in children)
+        result.update(json.loads(out.read_text()))
     finally:
         result['codes'] = {c.name: c.stop() for c in children}
         result['outputs'] = {c.name: c.output for c in children}
-        if player is not None:
-            player.close()
-        for key, value in saved.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
         hosts.close()
     return result
 
 
 def test_tracking_across_hosts(run):
-    tracked = run['player'].tracked(range(10, NUM_FRAMES))
+    tracked = {int(f): v for f, v in run['tracked'].items() if int(f) >= 10}
     assert len(tracked) >= NUM_FRAMES - 12, run['outputs']['tracker'][-3000:]
     ids = set()
-    for frame, message in tracked.items():
-        frame_ids, errors = confirmed_errors(run['scene'], message)
+    for frame, (frame_ids, errors) in tracked.items():
         assert len(frame_ids) == 2 and max(errors) < 0.1, (frame, frame_ids, errors)
         ids.add(tuple(frame_ids))
     assert len(ids) == 1, ids
@@ -216,8 +243,7 @@ def test_tracking_across_hosts(run):
 
 def test_part_fields_crossed_the_veth_link(run):
     # The tracker host received at least every frame's three uint8 part-field messages.
-    fields = run['player'].fields
-    assert all(len(v) >= NUM_FRAMES - 2 for v in fields.values())
+    assert all(count >= NUM_FRAMES - 2 for count in run['fields'].values()), run['fields']
     cells = 45 * 60 * (14 + 28)   # 480 x 360 at stride 8, 14 confidence + 28 PAF planes
     assert run['rx_bytes'] > 0.9 * 3 * NUM_FRAMES * cells, run['rx_bytes']
 
@@ -226,3 +252,7 @@ def test_clean_shutdown(run):
     for name, code in run['codes'].items():
         assert code == 0, (name, run['outputs'][name][-3000:])
         assert 'Traceback' not in run['outputs'][name]
+
+
+if __name__ == '__main__':
+    play(*sys.argv[1:5])
