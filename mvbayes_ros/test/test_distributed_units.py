@@ -120,3 +120,54 @@ def test_clock_offset_monitor_off_and_single_camera():
         assert alone.observe('a', k * 40_000_000, now=float(k) + 5.0) is None
     with pytest.raises(ValueError):
         ClockOffsetMonitor(['a'], tolerance=-1.0)
+
+
+def test_tracker_node_warns_about_a_camera_whose_clock_is_off(tmp_path):
+    """In the node: camera 2's machine stamps 0.3 s behind; one warning, tracking goes on."""
+    import rclpy
+    from rclpy.parameter import Parameter
+    from std_msgs.msg import Header
+    from distributed_helpers import IMAGE_SIZE as SCENE_SIZE, Scene
+    from mvbayes_ros.ros.conversions import part_fields_to_msg
+    from mvbayes_ros.ros.tracker_node import TrackerNode
+
+    scene = Scene(tmp_path, 30)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    overrides = [Parameter('cameras', value=scene.names),
+                 Parameter('calibration_file', value=str(scene.calibration)),
+                 Parameter('motion_model', value='constant_velocity'),
+                 Parameter('pose_generator', value='gaussian'),
+                 Parameter('tracker.num_samples', value=50),
+                 Parameter('tracker.refine_samples', value=10),
+                 Parameter('num_threads', value=1), Parameter('publish_markers', value=False),
+                 Parameter('clock_offset_tolerance', value=0.1)]
+    node = TrackerNode(context=context, parameter_overrides=overrides)
+    log = []
+
+    class Recorder:
+        def warning(self, message):
+            log.append(('warning', message))
+
+        def info(self, message):
+            log.append(('info', message))
+
+    node.get_logger = Recorder
+    published = []
+    node.skeleton_pub.publish = published.append
+    try:
+        for k, frame in enumerate(scene.frames):
+            for c, name in enumerate(scene.names):
+                header = Header()
+                ns = int(round((k / 25.0 - (0.3 if c == 2 else 0.0) + 10.0) * 1e9))
+                header.stamp.sec, header.stamp.nanosec = divmod(ns, 1_000_000_000)
+                fields = PartFields(frame.fields.conf[c], frame.fields.paf[c], 8.0)
+                node._on_part_fields(name, part_fields_to_msg(fields, SCENE_SIZE, header))
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    warnings = [m for level, m in log if level == 'warning' and 'header stamps run' in m]
+    assert len(warnings) == 1, log
+    assert warnings[0].startswith(f'camera {scene.names[2]}: header stamps run 0.300 s')
+    assert 'chrony' in warnings[0]
+    assert len(published) >= 20     # frames are still tracked (from the cameras in slop)
