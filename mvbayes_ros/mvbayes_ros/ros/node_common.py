@@ -56,7 +56,8 @@ def resolve_calibration_path(path: str) -> Path:
     return shared if shared.exists() else candidate
 
 
-def load_part_network(path: str, device: str, num_threads: int, user: str):
+def load_part_network(path: str, device: str, num_threads: int, user: str,
+                      input_width: int = 0):
     """Load the 2D network (vision.part_network) for user (e.g. "input_mode 'images'").
 
     Shared by the tracker's image mode and the part_fields node; raises StartupError saying
@@ -70,7 +71,7 @@ def load_part_network(path: str, device: str, num_threads: int, user: str):
             f'(scripts/setup.sh converts the default network to {default_model_path()})')
     try:
         return PartNetwork(resolve_calibration_path(path), device=device,
-                           num_threads=num_threads)
+                           num_threads=num_threads, input_width=input_width or None)
     except (OSError, ValueError, ImportError) as err:
         raise StartupError(f'{user} needs the 2D part-field network: {err}') from err
 

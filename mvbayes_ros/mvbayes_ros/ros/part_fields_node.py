@@ -53,6 +53,9 @@ PARAMETERS = (
     ParameterSpec('part_network_model_path', P.PARAMETER_STRING, '',
                   '2D part-field network (ONNX); empty: the default network converted by '
                   'scripts/setup.sh.'),
+    ParameterSpec('input_width', P.PARAMETER_INTEGER, 0,
+                  'Network input width in pixels (images are scaled to it; larger: finer '
+                  'fields, slower). 0: the width of the network spec.', value_range=(0, 8192)),
     ParameterSpec('device', P.PARAMETER_STRING, 'cpu', 'cpu or cuda[:index].'),
     ParameterSpec('num_threads', P.PARAMETER_INTEGER, 0,
                   'onnxruntime intra-op threads (0: its default).', value_range=(0, 256)),
@@ -194,7 +197,7 @@ class PartFieldsNode(Node):
             from ..vision.model_store import default_model_path
             path = str(default_model_path())
         self.network = load_part_network(path, values['device'], values['num_threads'],
-                                         'the part_fields node')
+                                         'the part_fields node', values['input_width'])
         self.encoding = values['encoding']
         self.downsample = int(values['field_downsample'])
         self.queue_depth = int(values['queue_depth'])
