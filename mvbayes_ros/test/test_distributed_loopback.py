@@ -94,16 +94,22 @@ def run(tmp_path_factory):
     return result
 
 
-def check_tracking(run, frames, ids=None):
-    """Most frames tracked with both people confirmed (same ids if given), close to truth."""
+def check_tracking(run, frames, ids=None, max_error=0.1):
+    """Most frames tracked with both people confirmed (same ids if given), close to truth.
+
+    max_error (m) bounds every frame's mean joint error per person; their mean is < 0.1 m.
+    """
     tracked = run['player'].tracked(frames)
     assert len(tracked) >= len(frames) - 2, (sorted(tracked), run['outputs']['tracker'][-3000:])
     seen = set()
+    all_errors = []
     for frame, message in sorted(tracked.items()):
         frame_ids, errors = confirmed_errors(run['scene'], message)
         assert len(frame_ids) == 2, (frame, frame_ids)
-        assert max(errors) < 0.1, (frame, errors)
+        assert max(errors) < max_error, (frame, errors)
         seen.add(tuple(frame_ids))
+        all_errors += errors
+    assert sum(all_errors) / len(all_errors) < 0.1, all_errors
     assert len(seen) == 1, seen
     if ids is not None:
         assert seen == {ids}
@@ -118,7 +124,8 @@ def test_tracking_continues_without_the_killed_producer(run):
     ids = check_tracking(run, range(10, run['killed_at']))
     # From a camera timeout after the kill on, frames are tracked from cameras 0 and 1.
     outage = range(run['killed_at'] + 12, run['restarted_at'])
-    check_tracking(run, outage, ids)
+    # Two cameras triangulate less well than three: a frame may reach 10-15 cm.
+    check_tracking(run, outage, ids, max_error=0.15)
     assert 'camera 2 silent for' in run['outputs']['tracker']
     assert 'tracking without it' in run['outputs']['tracker']
 
