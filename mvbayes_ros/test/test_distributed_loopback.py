@@ -74,6 +74,7 @@ def run(tmp_path_factory):
         # A restarted producer starts cold (process start, first network runs) and works off
         # what queued meanwhile: wait until its fields keep up with the player again, which is
         # what recovery means, before the window whose frames must be complete.
+
         def current():
             latest = max(f for f, *_ in player.fields[scene.namespaces[KILLED]])
             return k - latest <= 2

@@ -1,4 +1,6 @@
 """Units of the distributed pipeline: wire encodings, downsampling, the clock-offset monitor."""
+import re
+
 import numpy as np
 import pytest
 
@@ -168,6 +170,8 @@ def test_tracker_node_warns_about_a_camera_whose_clock_is_off(tmp_path):
         rclpy.shutdown(context=context)
     warnings = [m for level, m in log if level == 'warning' and 'header stamps run' in m]
     assert len(warnings) == 1, log
-    assert warnings[0].startswith(f'camera {scene.names[2]}: header stamps run 0.300 s')
+    # The offset is a median of arrival times: 0.3 s give or take a few milliseconds.
+    assert re.match(rf'camera {scene.names[2]}: header stamps run 0\.(29|30|31)\d s',
+                    warnings[0]), warnings[0]
     assert 'chrony' in warnings[0]
     assert len(published) >= 20     # frames are still tracked (from the cameras in slop)

@@ -130,3 +130,26 @@ def camera_namespaces(values: Dict[str, Any]) -> List[str]:
         raise ValueError(f'parameter camera_namespaces has {len(given)} entries for '
                          f'{len(cameras)} cameras')
     return [str(n).rstrip('/') for n in given]
+
+
+def spin_node(node_factory, node_name: str, args=None) -> int:
+    """Create a node and spin it until Ctrl-C or SIGTERM; exit code 1 on a StartupError."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.logging import get_logger
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = node_factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except StartupError as err:
+        get_logger(node_name).fatal(f'cannot start: {err}')
+        code = 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

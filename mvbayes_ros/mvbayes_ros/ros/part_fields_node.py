@@ -35,7 +35,7 @@ from sensor_msgs.msg import Image
 
 from .conversions import part_fields_to_msg, stamp_to_ns
 from .node_common import (camera_namespaces, input_qos, load_part_network, ParameterSpec,
-                          StartupError, ThrottledWarnings)
+                          spin_node, StartupError, ThrottledWarnings)
 from ..core.fields import PartFields
 
 NODE_NAME = 'mvbayes_part_fields'
@@ -339,25 +339,7 @@ class PartFieldsNode(Node):
 
 def main(args=None):
     """Run the part_fields node until Ctrl-C; exit code 1 on a startup error."""
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.logging import get_logger
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = PartFieldsNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except StartupError as err:
-        get_logger(NODE_NAME).fatal(f'cannot start: {err}')
-        code = 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return spin_node(PartFieldsNode, NODE_NAME, args)
 
 
 if __name__ == '__main__':

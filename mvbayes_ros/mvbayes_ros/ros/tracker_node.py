@@ -20,10 +20,7 @@ from typing import Dict, List, Tuple
 from diagnostic_msgs.msg import DiagnosticArray
 from mvbayes_msgs.msg import PartFields as PartFieldsMsg
 from mvbayes_msgs.msg import TrackedSkeleton, TrackedSkeletonArray
-import rclpy
 from rclpy.exceptions import InvalidTopicNameException, ParameterException
-from rclpy.executors import ExternalShutdownException
-from rclpy.logging import get_logger
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
@@ -34,7 +31,7 @@ from .conversions import (check_camera_info, InvalidMessage, part_fields_from_ms
 from .diagnostics import TrackerDiagnostics
 from .markers import SkeletonMarkers
 from .node_common import (input_qos, load_part_network, resolve_calibration_path,  # noqa: F401
-                          StartupError, ThrottledWarnings)
+                          spin_node, StartupError, ThrottledWarnings)
 from .parameters import build_params, camera_namespaces, declare_parameters
 from .sync import ClockOffsetMonitor, StampSynchronizer
 from ..core.build import build_tracker
@@ -276,22 +273,7 @@ class TrackerNode(Node):
 
 def main(args=None):
     """Run the tracker node until Ctrl-C; exit code 1 on a startup error."""
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = TrackerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except StartupError as err:
-        get_logger(NODE_NAME).fatal(f'cannot start: {err}')
-        code = 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return spin_node(TrackerNode, NODE_NAME, args)
 
 
 if __name__ == '__main__':
