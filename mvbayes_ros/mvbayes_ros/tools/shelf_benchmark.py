@@ -225,35 +225,10 @@ def score(tracks, ground_truth, last: int = LAST_SCORED, sigma: float = 0.0) -> 
 # message, so they would go over fragmented UDP, where a lost fragment stalls a reliable reader
 # for a heartbeat period (seconds) and the tracker sees incomplete frames. A larger segment
 # keeps the five cameras of a frame in shared memory; UDP stays for discovery and other hosts.
-FASTDDS_LARGE_DATA_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <transport_descriptors>
-    <transport_descriptor>
-      <transport_id>shm_large</transport_id>
-      <type>SHM</type>
-      <segment_size>33554432</segment_size>
-      <maxMessageSize>4194304</maxMessageSize>
-    </transport_descriptor>
-    <transport_descriptor>
-      <transport_id>udp</transport_id>
-      <type>UDPv4</type>
-    </transport_descriptor>
-  </transport_descriptors>
-  <participant profile_name="mvbayes_large_data" is_default_profile="true">
-    <rtps>
-      <userTransports>
-        <transport_id>shm_large</transport_id>
-        <transport_id>udp</transport_id>
-      </userTransports>
-      <useBuiltinTransports>false</useBuiltinTransports>
-    </rtps>
-  </participant>
-</profiles>
-"""
 PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
 
 
-def dds_profile_env(workdir: Path) -> dict:
+def dds_profile_env() -> dict:
     """Environment that gives Fast DDS children the large-data profile, unless the user set one.
 
     Empty when another RMW is selected or a profile file is already configured.
@@ -262,8 +237,7 @@ def dds_profile_env(workdir: Path) -> dict:
         return {}
     if os.environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') != 'rmw_fastrtps_cpp':
         return {}
-    path = workdir / 'fastdds_large_data.xml'
-    path.write_text(FASTDDS_LARGE_DATA_PROFILE)
+    path = config_dir() / 'fastdds_large_data.xml'
     return {v: str(path) for v in PROFILE_VARIABLES}
 
 
@@ -295,7 +269,7 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
     workdir = out.parent
     publish_log = workdir / f'{out.stem}.published.jsonl'
     timing = workdir / f'{out.stem}.timing.jsonl'
-    env = _child_env(args.domain_id, {} if args.no_dds_profile else dds_profile_env(workdir))
+    env = _child_env(args.domain_id, {} if args.no_dds_profile else dds_profile_env())
     python = sys.executable
     cfg = config_dir()
     calibration = data_root() / 'shelf' / 'calibration.json'
