@@ -45,17 +45,19 @@ def run(tmp_path_factory):
             and node.count_publishers('/mvbayes/skeletons'),
             STARTUP_TIMEOUT_S, 'producers and tracker to be discovered', children)
         player.spin_for(0.5)
+
+        def play(frame):
+            """Publish one frame, let PERIOD_S pass; return the next frame number."""
+            player.publish_frame(frame)
+            player.spin_for(PERIOD_S)
+            return frame + 1
         k = 0
         for _ in range(BEFORE):
-            player.publish_frame(k)
-            player.spin_for(PERIOD_S)
-            k += 1
+            k = play(k)
         producers[KILLED].kill()
         result['killed_at'] = k
         for _ in range(OUTAGE):
-            player.publish_frame(k)
-            player.spin_for(PERIOD_S)
-            k += 1
+            k = play(k)
         result['restarted_at'] = k
         producers[KILLED] = Child(f'producer {KILLED} (restarted)',
                                   producer_command(scene, KILLED), env)
@@ -67,9 +69,7 @@ def run(tmp_path_factory):
         while not back():
             assert k < NUM_FRAMES - AFTER, 'restarted producer never delivered'
             assert producers[KILLED].alive(), producers[KILLED].output[-3000:]
-            player.publish_frame(k)
-            player.spin_for(PERIOD_S)
-            k += 1
+            k = play(k)
             assert (k - first) * PERIOD_S < RESTART_TIMEOUT_S, 'restart took too long'
         # A restarted producer starts cold (process start, first network runs) and works off
         # what queued meanwhile: wait until its fields keep up with the player again, which is
@@ -80,9 +80,7 @@ def run(tmp_path_factory):
             return k - latest <= 2
         while not current():
             assert (k - first) * PERIOD_S < RESTART_TIMEOUT_S, 'restarted producer lags behind'
-            player.publish_frame(k)
-            player.spin_for(PERIOD_S)
-            k += 1
+            k = play(k)
         # Let the tracker finish the frames played so far, then take the diagnostics.
         last = k - 1
         player.wait_until(lambda: last in player.tracked([last]), DRAIN_TIMEOUT_S,
@@ -91,9 +89,7 @@ def run(tmp_path_factory):
         result['incomplete_before_after'] = player.tracking_value('frames_incomplete')
         result['after_from'] = k
         for _ in range(AFTER):
-            player.publish_frame(k)
-            player.spin_for(PERIOD_S)
-            k += 1
+            k = play(k)
         last = k - 1
         player.wait_until(lambda: last in player.tracked([last]), DRAIN_TIMEOUT_S,
                           'the last frame', children)
