@@ -7,9 +7,6 @@ IDs, reject the bad messages with counts in diagnostics, keep running, and exit 
 SIGINT.
 """
 import json
-import os
-from pathlib import Path
-import signal
 import subprocess
 import sys
 import time
@@ -27,7 +24,9 @@ from mvbayes_ros.core.fields import PartFields  # noqa: E402
 from mvbayes_ros.data.synthetic import make_ring_rig, SceneConfig, SyntheticScene  # noqa
 from mvbayes_ros.ros.conversions import camera_namespace, part_fields_to_msg  # noqa: E402
 from mvbayes_ros.ros.markers import JOINTS_NS, LIMBS_NS  # noqa: E402
-import rclpy  # noqa: E402
+from node_process import (kill_if_running, package_env, PACKAGE_SOURCE_DIR,  # noqa: E402, I100
+                          spin_for, stop_node)
+import rclpy  # noqa: E402, I100
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
@@ -35,7 +34,6 @@ from sensor_msgs.msg import CameraInfo  # noqa: E402
 from std_msgs.msg import Header  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
-PACKAGE_SOURCE_DIR = Path(__file__).resolve().parent.parent
 NUM_FRAMES = 40
 LOOP_FRAMES = 6
 FPS = 25.0
@@ -61,12 +59,6 @@ def camera_info(camera, stamp, k=None):
     return msg
 
 
-def spin_for(executor, seconds):
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.01)
-
-
 @pytest.fixture(scope='module')
 def run(tmp_path_factory):
     """Play the scene to a tracker node process; return what came back."""
@@ -78,8 +70,7 @@ def run(tmp_path_factory):
     calibration = tmp / 'calibration.json'
     write_calibration(rig, calibration)
     namespaces = [camera_namespace(c.name) for c in rig.cameras]
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(PACKAGE_SOURCE_DIR)] + [p for p in [os.environ.get('PYTHONPATH')] if p]))
+    env = package_env()
     command = [
         sys.executable, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
         '-p', f"cameras:=[{', '.join(repr(c.name) for c in rig.cameras)}]",
@@ -157,17 +148,9 @@ def run(tmp_path_factory):
                 break
         spin_for(executor, 1.0)  # one more diagnostics period after the last frame
         assert node_process.poll() is None, 'node died during the run'
-        node_process.send_signal(signal.SIGINT)
-        try:
-            output, _ = node_process.communicate(timeout=15)
-        except subprocess.TimeoutExpired:
-            node_process.kill()
-            output, _ = node_process.communicate()
-            pytest.fail('node did not exit within 15 s of SIGINT:\n' + output[-3000:])
+        output = stop_node(node_process)
     finally:
-        if node_process.poll() is None:
-            node_process.kill()
-            output, _ = node_process.communicate()
+        output = kill_if_running(node_process, output)
         executor.shutdown()
         player.destroy_node()
         rclpy.shutdown(context=context)
@@ -271,8 +254,7 @@ def test_clean_shutdown_on_sigint(run):
 
 
 def start_node(*arguments):
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(PACKAGE_SOURCE_DIR)] + [p for p in [os.environ.get('PYTHONPATH')] if p]))
+    env = package_env()
     return subprocess.run([sys.executable, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
                            *arguments], env=env, capture_output=True, text=True, timeout=30)
 

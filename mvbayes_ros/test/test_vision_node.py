@@ -8,9 +8,6 @@ onnxruntime call, maps the COCO-18 output onto the 14-joint model and tracks. Ba
 frame (unsupported encoding, wrong size, empty) are rejected with counts and warnings, and the
 node keeps tracking.
 """
-import os
-from pathlib import Path
-import signal
 import subprocess
 import sys
 import time
@@ -28,14 +25,15 @@ from mvbayes_ros.data.synthetic import make_ring_rig, SceneConfig, SyntheticScen
 from mvbayes_ros.ros.conversions import camera_namespace  # noqa: E402
 from mvbayes_ros.vision import field_codec  # noqa: E402
 from mvbayes_ros.vision.images import encode_raw  # noqa: E402
-import rclpy  # noqa: E402
+from node_process import (kill_if_running, package_env, PACKAGE_SOURCE_DIR,  # noqa: E402, I100
+                          spin_for, stop_node)
+import rclpy  # noqa: E402, I100
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import CameraInfo, Image  # noqa: E402
 from std_msgs.msg import Header  # noqa: E402
 
-PACKAGE_SOURCE_DIR = Path(__file__).resolve().parent.parent
 NUM_FRAMES = 30
 FPS = 25.0
 IMAGE_SIZE = (480, 360)
@@ -61,12 +59,6 @@ def image_msg(image_rgb, encoding, stamp):
     return msg
 
 
-def spin_for(executor, seconds):
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.01)
-
-
 @pytest.fixture(scope='module')
 def run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp('image_node')
@@ -80,8 +72,7 @@ def run(tmp_path_factory):
     write_calibration(rig, calibration)
     model = field_codec.write_decoder(tmp / 'codec.onnx', IMAGE_SIZE[0])
     namespaces = [camera_namespace(c.name) for c in rig.cameras]
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(PACKAGE_SOURCE_DIR)] + [p for p in [os.environ.get('PYTHONPATH')] if p]))
+    env = package_env()
     command = [
         sys.executable, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
         '-p', f"cameras:=[{', '.join(repr(c.name) for c in rig.cameras)}]",
@@ -150,17 +141,9 @@ def run(tmp_path_factory):
                 break
         spin_for(executor, 1.0)
         assert node_process.poll() is None, 'node died during the run'
-        node_process.send_signal(signal.SIGINT)
-        try:
-            output, _ = node_process.communicate(timeout=15)
-        except subprocess.TimeoutExpired:
-            node_process.kill()
-            output, _ = node_process.communicate()
-            pytest.fail('node did not exit within 15 s of SIGINT:\n' + output[-3000:])
+        output = stop_node(node_process)
     finally:
-        if node_process.poll() is None:
-            node_process.kill()
-            output, _ = node_process.communicate()
+        output = kill_if_running(node_process, output)
         executor.shutdown()
         player.destroy_node()
         rclpy.shutdown(context=context)
@@ -215,8 +198,7 @@ def test_clean_shutdown(run):
 
 def test_images_mode_without_a_model_path_says_what_to_set(monkeypatch):
     monkeypatch.chdir(PACKAGE_SOURCE_DIR.parent)
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(PACKAGE_SOURCE_DIR)] + [p for p in [os.environ.get('PYTHONPATH')] if p]))
+    env = package_env()
     for extra, message in ((['-p', 'part_network_model_path:=/nonexistent/net.onnx'],
                             'does not exist'), ([], 'set part_network_model_path')):
         result = subprocess.run(
