@@ -32,7 +32,9 @@ from distributed_helpers import (Child, child_env, confirmed_errors,  # noqa: E4
                                  Player, Scene, tracker_command)
 
 NUM_FRAMES = 40
-PERIOD_S = 0.1
+# The player publishes at 3.3 Hz: tracker, producer and player share two cores in CI, and
+# the part fields cross the veth link as fragmented UDP (no shared memory between hosts).
+PERIOD_S = 0.3
 STARTUP_TIMEOUT_S = 45.0
 DRAIN_TIMEOUT_S = 15.0
 UDP_ONLY_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
@@ -218,7 +220,8 @@ def run(tmp_path_factory):
                        child_env(hosts.env('root', str(root_profile))))
         children.append(player)
         try:
-            player.process.wait(timeout=STARTUP_TIMEOUT_S + NUM_FRAMES * 0.2 + DRAIN_TIMEOUT_S)
+            player.process.wait(timeout=STARTUP_TIMEOUT_S + NUM_FRAMES * (PERIOD_S + 0.1)
+                                + DRAIN_TIMEOUT_S)
         except subprocess.TimeoutExpired:
             player.kill()
         assert player.process.returncode == 0 and out.is_file(), \
