@@ -164,12 +164,34 @@ def load_calibration(path, image_size=None) -> CameraRig:
     return CameraRig(cameras)
 
 
+def _numbers(entry: dict, key: str, sizes: Sequence[int]) -> np.ndarray:
+    """entry[key] as a flat float array with one of `sizes` values (nested lists allowed)."""
+    if key not in entry:
+        raise ValueError(f'missing key {key!r} (has {sorted(entry)})')
+    try:
+        values = np.asarray(entry[key], float).ravel()
+    except (TypeError, ValueError) as err:
+        raise ValueError(f'key {key!r}: not a list of numbers ({err})') from err
+    if values.size not in sizes:
+        expected = ' or '.join(str(s) for s in sizes)
+        raise ValueError(f'key {key!r}: expected {expected} numbers, got {values.size}')
+    if not np.isfinite(values).all():
+        raise ValueError(f'key {key!r}: NaN or inf')
+    return values
+
+
 def _camera_from_entry(name: str, entry: dict, image_size) -> Camera:
-    if 'RT' in entry:
-        rt = np.asarray(entry['RT'], float).reshape(3, 4)
-        width, height = entry['imgSize']
-        return Camera(name, np.asarray(entry['K'], float).reshape(3, 3), rt[:, :3], rt[:, 3],
-                      int(width), int(height), np.asarray(entry.get('dist', np.zeros(5))))
+    if not isinstance(entry, dict):
+        raise ValueError(f'expected an object of calibration keys, got {type(entry).__name__}')
+    if 'RT' in entry or 'K' in entry:  # Shelf / 4D Association layout
+        rt = _numbers(entry, 'RT', (12,)).reshape(3, 4)
+        intrinsics = _numbers(entry, 'K', (9,)).reshape(3, 3)
+        width, height = _numbers(entry, 'imgSize', (2,))
+        if width != int(width) or height != int(height) or width < 1 or height < 1:
+            raise ValueError("key 'imgSize': expected [width, height] in whole pixels, got "
+                             f'{entry["imgSize"]}')
+        dist = _numbers(entry, 'dist', (4, 5)) if 'dist' in entry else np.zeros(5)
+        return Camera(name, intrinsics, rt[:, :3], rt[:, 3], int(width), int(height), dist)
     if 'R' in entry and 'T' in entry:
         rot = np.asarray(entry['R'], float).reshape(3, 3)
         centre = np.asarray(entry['T'], float).reshape(3) / 1000.0  # mm -> m

@@ -210,6 +210,8 @@ def write_bag(source: DatasetSource, output, encoding: str = 'uint8', compress: 
         writer.set_custom_data('mvbayes.first_frame', str(frames[start]))
         writer.set_custom_data('mvbayes.num_frames', str(stop - start))
         writer.set_custom_data('mvbayes.cameras', ','.join(names))
+        for key, value in (getattr(source, 'metadata', None) or {}).items():
+            writer.set_custom_data(f'mvbayes.{key}', str(value))
         for index in range(start, stop):
             frame = frames[index]
             stamp = frame_stamp_ns(frame, source.frame_rate)
@@ -238,26 +240,40 @@ def write_bag(source: DatasetSource, output, encoding: str = 'uint8', compress: 
     return ConversionStats(output, stop - start, messages, time.perf_counter() - began, size)
 
 
-class ShelfSource:
-    """The Shelf detections as a DatasetSource (part fields rendered per frame on demand)."""
+class DetectionSource:
+    """Loaded BODY_25 detections as a DatasetSource: part fields rendered per frame on demand.
 
-    name = 'shelf'
+    `dataset` is a `data.shelf.ShelfDataset` or a `data.detection_layout` recording.
 
-    def __init__(self, root, stride: float = 8, sigma_px: float = 7.0,
-                 half_width_px: Optional[float] = None, paf_power: Optional[float] = None):
-        from .shelf import load_shelf
-        self.dataset = load_shelf(root)
+    `metadata` goes into the bag's custom_data as `mvbayes.<key>`.
+    """
+
+    def __init__(self, dataset, name: str = 'detections', stride: float = 8,
+                 sigma_px: float = 7.0, half_width_px: Optional[float] = None,
+                 paf_power: Optional[float] = None, metadata: Optional[dict] = None):
+        self.dataset = dataset
+        self.name = name
         self.rig = self.dataset.rig
         self.frame_rate = self.dataset.frame_rate
         self.frames = self.dataset.frames
         self.options = {'stride': stride, 'sigma_px': sigma_px,
                         'half_width_px': half_width_px, 'paf_power': paf_power}
+        self.metadata = dict(metadata or {})
 
     def part_fields(self, index: int) -> List[Optional[PartFields]]:
         """Render all cameras of one frame."""
         from .body25 import to_part_fields
         return [to_part_fields(dets, (cam.width, cam.height), **self.options)
                 for dets, cam in zip(self.dataset.frame_detections(index), self.rig.cameras)]
+
+
+class ShelfSource(DetectionSource):
+    """The Shelf detections (a folder in the Shelf layout, frames 300..) as a DatasetSource."""
+
+    def __init__(self, root, stride: float = 8, sigma_px: float = 7.0,
+                 half_width_px: Optional[float] = None, paf_power: Optional[float] = None):
+        from .shelf import load_shelf
+        super().__init__(load_shelf(root), 'shelf', stride, sigma_px, half_width_px, paf_power)
 
 
 def read_bag_metadata(path) -> dict:

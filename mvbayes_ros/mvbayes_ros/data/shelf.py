@@ -25,6 +25,10 @@ from ..core.cameras import CameraRig, load_calibration
 
 FIRST_FRAME = 300   # dataset frame number of the first frame in the detection files
 FRAME_RATE = 25.0   # Hz
+BODY25_SKELETON_TYPE = 4  # first header value of a detection file (4D Association's SkelType)
+# Normalised candidate coordinates may stray this far beyond [0, 1] (sub-pixel rounding, peaks
+# at the border); anything further is taken for pixel coordinates, a common mistake.
+COORDINATE_SLACK = 0.5 + 0.05
 NUM_GT_JOINTS = 15
 GT_JOINT_NAMES = (
     'right_ankle', 'right_knee', 'right_hip', 'left_hip', 'left_knee', 'left_ankle',
@@ -39,7 +43,9 @@ class _Tokens:
     def __init__(self, path: Path):
         self.path = path
         values, lines = [], []
-        for number, line in enumerate(_read_text(path).splitlines(), start=1):
+        text = _read_text(path).splitlines()
+        self.num_lines = len(text)
+        for number, line in enumerate(text, start=1):
             words = line.split()
             values.extend(words)
             lines.extend([number] * len(words))
@@ -47,10 +53,12 @@ class _Tokens:
         self.lines = lines
         self.pos = 0
 
-    def where(self) -> str:
-        if self.pos < len(self.lines):
-            return f'{self.path}:{self.lines[self.pos]}'
-        return f'{self.path}: end of file'
+    def where(self, pos: int = None) -> str:
+        """'file:line' of the token at `pos` (default: the next one), or of the end of file."""
+        pos = self.pos if pos is None else pos
+        if pos < len(self.lines):
+            return f'{self.path}:{self.lines[pos]}'
+        return f'{self.path}:{self.num_lines} (end of file)'
 
     def floats(self, count: int, what: str) -> np.ndarray:
         if self.pos + count > len(self.words):
@@ -123,7 +131,10 @@ def read_detections(path, image_size: Tuple[int, int]) -> List[Body25Detections]
     """
     path = resolve(path)
     tokens = _Tokens(path)
-    tokens.count('skeleton type')
+    skeleton = tokens.count('skeleton type')
+    if skeleton != BODY25_SKELETON_TYPE:
+        raise ValueError(f'{tokens.where_previous()}: skeleton type {skeleton}: only OpenPose '
+                         f'BODY_25 (type {BODY25_SKELETON_TYPE}) is supported')
     num_frames = tokens.count('number of frames')
     scale = np.array([image_size[0] - 1, image_size[1] - 1, 1.0])
     frames = []
@@ -132,8 +143,17 @@ def read_detections(path, image_size: Tuple[int, int]) -> List[Body25Detections]
         for j in range(NUM_BODY25_JOINTS):
             what = f'frame {frame} joint {j}'
             n = tokens.count(f'{what} candidate count')
-            block = tokens.floats(3 * n, f'{what} candidates').reshape(3, n).T * scale
-            joints.append(block)
+            start = tokens.pos
+            block = tokens.floats(3 * n, f'{what} candidates').reshape(3, n)
+            outside = np.flatnonzero((np.abs(block[:2] - 0.5) > COORDINATE_SLACK).any(axis=0))
+            if len(outside):
+                k = int(outside[0])
+                row = 0 if abs(block[0, k] - 0.5) > COORDINATE_SLACK else 1
+                raise ValueError(
+                    f'{tokens.where(start + row * n + k)}: {what} candidate {k}: '
+                    f'{"xy"[row]} = {block[row, k]:g} is not a normalised image coordinate '
+                    '(the layout stores x / (width - 1) and y / (height - 1), in [0, 1])')
+            joints.append(block.T * scale)
         pafs = []
         for k, (a, b) in enumerate(BODY25_LIMBS):
             shape = (len(joints[a]), len(joints[b]))
@@ -146,6 +166,39 @@ def read_detections(path, image_size: Tuple[int, int]) -> List[Body25Detections]
     if not tokens.at_end():
         raise ValueError(f'{tokens.where()}: unexpected data after {num_frames} frames')
     return frames
+
+
+def detections_path(root, camera_name: str) -> Path:
+    """Return the detection file of a camera: root/detections/<name>.txt (or .txt.gz)."""
+    return Path(root) / 'detections' / f'{camera_name}.txt'
+
+
+def read_camera_detections(root, rig: CameraRig) -> List[List[Body25Detections]]:
+    """Read detections/<camera>.txt of every calibrated camera: [camera][frame].
+
+    Errors name the camera whose file is missing (and the files that are there) and, when
+    the cameras disagree, every file's frame count.
+    """
+    root = Path(root)
+    folder = root / 'detections'
+    detections = []
+    for camera in rig.cameras:
+        path = detections_path(root, camera.name)
+        try:
+            path = resolve(path)
+        except ValueError:
+            found = sorted(p.name for p in folder.glob('*.txt*')) if folder.is_dir() else []
+            raise ValueError(f'camera {camera.name!r} of the calibration has no detection file '
+                             f'{path} (found in {folder}: '
+                             f'{", ".join(found) if found else "nothing"})') from None
+        detections.append(read_detections(path, (camera.width, camera.height)))
+    counts = [len(d) for d in detections]
+    if len(set(counts)) != 1:
+        listing = ', '.join(f'{detections_path(root, c.name).name}: {n}'
+                            for c, n in zip(rig.cameras, counts))
+        raise ValueError(f'{folder}: the cameras have different numbers of frames ({listing}); '
+                         'every camera needs one entry per frame')
+    return detections
 
 
 @dataclass
@@ -203,15 +256,8 @@ def load_shelf(root, gt_name: str = 'gt_frames_300_450.txt') -> ShelfDataset:
     """Load a Shelf folder (plain or gzip-compressed files, see the module docstring)."""
     root = Path(root)
     rig = load_calibration(resolve(root / 'calibration.json'))
-    detections = []
-    for camera in rig.cameras:
-        detections.append(read_detections(root / 'detections' / f'{camera.name}.txt',
-                                          (camera.width, camera.height)))
-    counts = {len(d) for d in detections}
-    if len(counts) != 1:
-        raise ValueError(f'{root}: cameras have different numbers of frames: '
-                         f'{[len(d) for d in detections]}')
-    frames = list(range(FIRST_FRAME, FIRST_FRAME + counts.pop()))
+    detections = read_camera_detections(root, rig)
+    frames = list(range(FIRST_FRAME, FIRST_FRAME + len(detections[0])))
     try:
         gt_path = resolve(root / gt_name)
     except ValueError:
