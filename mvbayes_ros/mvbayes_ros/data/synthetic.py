@@ -180,6 +180,33 @@ def shared_floor_box(rig: CameraRig, coverage: float = 0.9, step: float = 0.1,
     return tuple((float(a), float(b)) for a, b in best)
 
 
+CAMPUS_IMAGE_SIZE = (360, 288)
+
+
+def campus_rig(calibration=None) -> CameraRig:
+    """Return the three real Campus cameras (bundled VoxelPose calibration, 360 x 288)."""
+    from ..core.cameras import load_calibration
+    from .paths import data_root
+    path = calibration or data_root() / 'campus' / 'calibration_campus.json'
+    return load_calibration(path, image_size=CAMPUS_IMAGE_SIZE)
+
+
+def make_campus_scene(num_people: int = 3, num_frames: int = 200, seed: int = 0,
+                      calibration=None, **render_options) -> 'SyntheticScene':
+    """Synthetic people (held-out S11 clips) in front of the real Campus cameras.
+
+    People walk on the floor region all three cameras see (`shared_floor_box`, about 5.6 x
+    5.6 m), present throughout, with detector-like noise and occlusion between people
+    (`NoiseConfig.realistic`). `render_options`: SceneConfig's stride, sigma_px,
+    paf_half_width_px. Clearly synthetic: for tests and demos, not a Campus result.
+    """
+    rig = campus_rig(calibration)
+    config = SceneConfig(num_people=num_people, num_frames=num_frames,
+                         volume=shared_floor_box(rig), noise=NoiseConfig.realistic(),
+                         **{k: v for k, v in render_options.items() if v is not None})
+    return SyntheticScene(rig, config, seed=seed)
+
+
 # --------------------------------------------------------------------------------------------
 # Scene
 # --------------------------------------------------------------------------------------------
@@ -571,6 +598,8 @@ def write_detection_layout(scene: SyntheticScene, out_dir, frames: Optional[Sequ
         rt = np.hstack([cam.R, cam.t[:, None]])
         calibration[cam.name] = {'K': cam.K.ravel().tolist(), 'RT': rt.ravel().tolist(),
                                  'imgSize': [int(cam.width), int(cam.height)]}
+        if np.any(cam.dist):
+            calibration[cam.name]['dist'] = np.asarray(cam.dist, float).tolist()
     (out_dir / 'calibration.json').write_text(json.dumps(calibration, indent=1))
     lines = [[f'4\t{len(frames)}'] for _ in scene.rig.cameras]  # skeleton type 4: BODY_25
     ground_truth = []

@@ -104,10 +104,14 @@ class PCPResult:
     aavg: float
     gavg: float
 
-    def table(self) -> str:
-        """Format a per-actor, per-part table with aAvg and gAvg."""
+    def table(self, label=None) -> str:
+        """Format a per-actor, per-part table with aAvg and gAvg.
+
+        `label(actor id) -> str` names the columns (default: A1, A2, ... for ids 0, 1, ...).
+        """
+        label = label or _actor_label
         actors = sorted(self.per_actor)
-        head = ['part'.ljust(16)] + [f'A{a + 1:d}'.rjust(7) for a in actors]
+        head = ['part'.ljust(16)] + [label(a).rjust(7) for a in actors]
         lines = [' '.join(head)]
         for p, name in enumerate(PART_NAMES):
             cells = [f'{self.per_actor_part[a][p]:7.2f}' for a in actors]
@@ -119,16 +123,22 @@ class PCPResult:
         lines.append(f'aAvg {self.aavg:.2f}   gAvg {self.gavg:.2f}')
         return '\n'.join(lines)
 
-    def as_dict(self) -> dict:
-        """JSON-friendly summary."""
+    def as_dict(self, label=None) -> dict:
+        """JSON-friendly summary (keys named by `label`, as in `table`)."""
+        label = label or _actor_label
         return {
-            'per_actor': {f'A{a + 1}': v for a, v in self.per_actor.items()},
-            'per_actor_part': {f'A{a + 1}': dict(zip(PART_NAMES, map(float, v)))
+            'per_actor': {label(a): v for a, v in self.per_actor.items()},
+            'per_actor_part': {label(a): dict(zip(PART_NAMES, map(float, v)))
                                for a, v in self.per_actor_part.items()},
-            'frames_per_actor': {f'A{a + 1}': v for a, v in self.frames_per_actor.items()},
-            'missed_frames': {f'A{a + 1}': v for a, v in self.missed_frames.items()},
+            'frames_per_actor': {label(a): v for a, v in self.frames_per_actor.items()},
+            'missed_frames': {label(a): v for a, v in self.missed_frames.items()},
             'aAvg': self.aavg, 'gAvg': self.gavg,
         }
+
+
+def _actor_label(actor: int) -> str:
+    """Shelf/Campus convention: ground-truth id 0 is actor A1."""
+    return f'A{actor + 1:d}'
 
 
 def evaluate_pcp(predictions: Mapping[int, np.ndarray], ground_truth: Mapping,

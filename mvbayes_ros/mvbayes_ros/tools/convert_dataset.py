@@ -3,13 +3,17 @@
     convert_dataset --dataset shelf --output out/shelf_bag
     convert_dataset --dataset shelf --root /path/to/shelf --frames 300:451 --output out/shelf
     convert_dataset --dataset campus_synthetic --frames 0:200 --seed 0 --output out/campus_syn
+    convert_dataset --dataset detections --root /path/to/recording --output out/recording_bag
 
 Datasets:
 - `shelf`: a folder in the Shelf detection layout (`data.shelf`; default: the bundled copy),
-  OpenPose BODY_25 detections rendered into part fields (`data.body25.to_part_fields`).
+  OpenPose BODY_25 detections rendered into part fields (`data.body25.to_part_fields`), frames
+  numbered from 300 as in the Shelf dataset.
+- `detections`: any recording in that layout (`--root DIR`, required; `data.detection_layout`:
+  any cameras, frames and image size), frames numbered from 0, `--frame-rate` Hz (25).
 - `campus_synthetic`: the three real Campus cameras (bundled `data/campus/calibration_campus.json`,
-  360 x 288 images) watching synthetic people from motion capture (`data.synthetic`); clearly
-  synthetic, for tests and demos only.
+  360 x 288 images) watching synthetic people from motion capture
+  (`data.synthetic.make_campus_scene`); clearly synthetic, for tests and demos only.
 
 The bag layout (topics, stamps = frame / frame rate, metadata) is described in `data.bags`.
 """
@@ -41,16 +45,21 @@ def make_source(args):
         root = args.root or data_root() / 'shelf'
         return bags.ShelfSource(root, stride=args.stride, sigma_px=args.sigma,
                                 half_width_px=args.half_width, paf_power=args.paf_power)
+    if args.dataset == 'detections':
+        from ..data.detection_layout import load_detection_recording
+        if not args.root:
+            raise ValueError('--dataset detections needs --root DIR (the recording folder)')
+        recording = load_detection_recording(args.root, frame_rate=args.frame_rate,
+                                             use_ground_truth=False)
+        return bags.DetectionSource(recording, 'detections', stride=args.stride,
+                                    sigma_px=args.sigma, half_width_px=args.half_width,
+                                    paf_power=args.paf_power)
     if args.dataset == 'campus_synthetic':
-        from ..core.cameras import load_calibration
         from ..data import synthetic
-        calibration = args.root or data_root() / 'campus' / 'calibration_campus.json'
-        rig = load_calibration(calibration, image_size=(360, 288))
-        config = synthetic.SceneConfig(num_people=args.people, num_frames=args.num_frames,
-                                       stride=args.stride, sigma_px=args.sigma,
-                                       paf_half_width_px=args.half_width,
-                                       noise=synthetic.NoiseConfig.realistic())
-        scene = synthetic.SyntheticScene(rig, config, seed=args.seed)
+        scene = synthetic.make_campus_scene(args.people, args.num_frames, args.seed,
+                                            calibration=args.root, stride=args.stride,
+                                            sigma_px=args.sigma,
+                                            paf_half_width_px=args.half_width)
         return bags.SyntheticSource(scene, name='campus_synthetic')
     raise ValueError(f'unknown dataset {args.dataset!r}')
 
@@ -59,9 +68,13 @@ def build_parser():
     """Return the command line parser."""
     parser = argparse.ArgumentParser(prog='convert_dataset', description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--dataset', required=True, choices=('shelf', 'campus_synthetic'))
+    parser.add_argument('--dataset', required=True,
+                        choices=('shelf', 'detections', 'campus_synthetic'))
     parser.add_argument('--output', required=True, help='bag folder to write (rosbag2, MCAP)')
-    parser.add_argument('--root', help='dataset folder (shelf) or calibration json (campus)')
+    parser.add_argument('--root', help='dataset folder (shelf, detections) or calibration json '
+                        '(campus_synthetic)')
+    parser.add_argument('--frame-rate', type=float, default=25.0,
+                        help='detections: frames per second of the recording')
     parser.add_argument('--frames', default='', help='FIRST:STOP dataset frame numbers')
     parser.add_argument('--encoding', default='uint8', choices=sorted(bags.ENCODINGS))
     parser.add_argument('--stride', type=float, default=8.0, help='pixels per field cell')

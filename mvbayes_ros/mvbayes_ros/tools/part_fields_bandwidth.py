@@ -181,13 +181,12 @@ def main(argv=None) -> int:
             raise ValueError(f'--last-frame must lie in {FIRST_SCORED + 1}..{LAST_SCORED}')
         if args.runs < 1:
             raise ValueError('--runs must be >= 1')
-        from ..data.paths import data_root
-        from ..data.shelf import load_shelf
-        dataset = load_shelf(data_root() / 'shelf')
+        from .benchmark_datasets import shelf_dataset
+        args.benchmark = shelf_dataset(args.last_frame)  # what run_in_process scores against
+        dataset = args.benchmark.source.dataset
     except ValueError as err:
         print(f'part_fields_bandwidth: error: {err}', file=sys.stderr)
         return 2
-    args.ground_truth = dataset.ground_truth
     args.smooth_sigma = 0.0
     inputs, wire, packed = encode_dataset(dataset, encodings, args.last_frame)
     rows = bandwidth_rows(wire, packed)

@@ -1,7 +1,19 @@
-"""shelf_benchmark: the Shelf session replayed through the tracker node, scored with PCP.
+"""shelf_benchmark: a recording replayed through the tracker node, scored with PCP (and MOT).
 
     shelf_benchmark --output out/shelf_tracks.jsonl [--runs 10] [--seed 0]
                     [--param name:=value ...] [--figure out/shelf.png] [--in-process]
+    shelf_benchmark --dataset DIR --output out/mine.jsonl [--params-file mine.yaml]
+    shelf_benchmark --dataset campus_synthetic --output out/campus.jsonl [--scene-seed 0]
+
+`--dataset` (`tools.benchmark_datasets`): `shelf` (default, the bundled session, frames
+300..450 in its own numbering, config/shelf.yaml), any folder DIR in the Shelf detection
+layout (`data.detection_layout`: calibration.json, detections/<camera>.txt, optional ground
+truth; any cameras, frames and image size; frames numbered from 0), or `campus_synthetic`
+(synthetic people before the real Campus cameras, written in that layout to `--scene-dir`,
+then run as a DIR with config/campus.yaml). With ground truth, PCP per person (Shelf: actors
+A1..A3; a DIR: per ground-truth id) and, for a DIR, CLEAR MOT (`evaluation.mot`); without,
+tracks and latency only. `--params-file` adds a node parameter file (in-process: its
+tracker section and model choices).
 
 Node mode (default), as in real use, three processes talking over DDS:
   replay (`ros.replay`, the bag from `convert_dataset`) -> tracker node (`ros.tracker_node`,
@@ -18,11 +30,11 @@ a Shelf part-field message (0.5 MB) does not fit the default one; a profile of t
 `--in-process` drives the core tracker (`core.build.build_tracker`) directly on the same
 frames (the same uint8-quantised part fields the bag carries): fast ablations, no DDS.
 
-The bag (`--bag`, default out/shelf_bag) is built from the bundled detections when missing
-or too short (frames 300..450, about 6 s). Frames 300..450 are tracked and scored: the frames
-with ground truth, with the standard protocol of ../shared/data/README.md (`evaluation.pcp`):
-per actor A1, A3, aAvg and gAvg, per run and as mean and standard deviation over `--runs`
-seeds (seed, seed + 1, ...).
+The bag (`--bag`; Shelf: out/shelf_bag, a DIR: beside `--output`) is built from the
+detections when missing, too short or (a DIR) made from other files. Shelf frames 300..450
+are tracked and scored: the frames with ground truth, with the standard protocol of
+../shared/data/README.md (`evaluation.pcp`): per actor A1, A3, aAvg and gAvg, per run and as
+mean and standard deviation over `--runs` seeds (seed, seed + 1, ...).
 Latency per frame: node mode, from the replay publishing a frame's last message to the
 recorder receiving the tracker's answer; in-process, the tracker's step time.
 
@@ -47,17 +59,18 @@ import signal
 import subprocess
 import sys
 import time
-from typing import Dict, List
+from typing import Dict, List, Optional
 
 import numpy as np
 
-from ..core.skeleton import JOINT_INDEX, JOINT_NAMES, LIMBS, NUM_JOINTS
+from . import benchmark_datasets as datasets
+from .benchmark_datasets import config_dir, frame_inputs, quantise_uint8  # noqa: F401
+from ..core.skeleton import JOINT_INDEX, JOINT_NAMES, NUM_JOINTS
 from ..data import bags
-from ..data.paths import data_root
 from ..evaluation.pcp import evaluate_pcp, PCPResult
 
 PACKAGE_SOURCE_DIR = Path(__file__).resolve().parents[2]
-FIRST_SCORED, LAST_SCORED = 300, 450
+FIRST_SCORED, LAST_SCORED = datasets.SHELF_FIRST, datasets.SHELF_LAST
 FRAME_RATE = 25.0
 
 
@@ -67,11 +80,12 @@ class RunResult:
 
     seed: int
     tracks_path: Path
-    pcp: PCPResult
+    pcp: Optional[PCPResult]         # None without ground truth
     latencies: np.ndarray
     frames_with_output: int
     wall_seconds: float
     extra: Dict[str, float] = field(default_factory=dict)
+    mot: object = None               # evaluation.mot.TrackingReport, or None
 
 
 # -- parameters -------------------------------------------------------------------------------
@@ -111,38 +125,7 @@ def _ros_value(value) -> str:
     return str(value)
 
 
-def config_dir() -> Path:
-    """Return the package's config/ folder (source checkout or installed share)."""
-    source = PACKAGE_SOURCE_DIR / 'config'
-    if (source / 'shelf.yaml').is_file():
-        return source
-    from ament_index_python.packages import get_package_share_directory
-    return Path(get_package_share_directory('mvbayes_ros')) / 'config'
-
-
 # -- data -------------------------------------------------------------------------------------
-
-def ensure_bag(bag: Path, last_frame: int = LAST_SCORED, rebuild: bool = False,
-               log=print) -> Path:
-    """Build the Shelf bag (frames 300..last_frame) from the bundled detections if needed.
-
-    An existing bag is reused when its metadata says it starts at frame 300 and reaches
-    last_frame (the benchmark never plays frames after 450: they have no public ground truth).
-    """
-    needed = last_frame - FIRST_SCORED + 1
-    if bag.is_dir() and (bag / 'metadata.yaml').is_file() and not rebuild:
-        meta = bags.read_bag_metadata(bag)
-        if (meta.get('mvbayes.first_frame') == str(FIRST_SCORED)
-                and int(meta.get('mvbayes.num_frames', 0)) >= needed):
-            return bag
-    began = time.perf_counter()
-    source = bags.ShelfSource(data_root() / 'shelf')
-    bag.parent.mkdir(parents=True, exist_ok=True)
-    stats = bags.write_bag(source, bag, overwrite=True, count=needed)
-    log(f'built {bag} ({stats.frames} frames, {stats.size_bytes / 1e6:.1f} MB) in '
-        f'{time.perf_counter() - began:.1f} s')
-    return bag
-
 
 def read_tracks(path: Path):
     """Read exporter JSON Lines: {frame: (ids (P,), joints (P, 14, 3) NaN where absent)}."""
@@ -211,12 +194,29 @@ def smooth_tracks(tracks, sigma: float):
     return smoothed
 
 
-def score(tracks, ground_truth, last: int = LAST_SCORED, sigma: float = 0.0) -> PCPResult:
-    """PCP over every ground-truth frame in the scored range (up to `last`)."""
+def score(tracks, dataset, sigma: float = 0.0):
+    """PCP over the dataset's ground-truth frames, CLEAR MOT where it has tracking truth.
+
+    Returns (PCPResult or None, evaluation.mot.TrackingReport or None); `dataset` is a
+    `benchmark_datasets.BenchmarkDataset` (its truth covers only the tracked frames).
+    """
     tracks = smooth_tracks(tracks, sigma)
-    predictions = {f: joints for f, (_, joints) in tracks.items()}
-    scored = [f for f in sorted(ground_truth) if FIRST_SCORED <= f <= last]
-    return evaluate_pcp(predictions, ground_truth, frames=scored)
+    pcp = None
+    if dataset.has_ground_truth:
+        predictions = {f: joints for f, (_, joints) in tracks.items()}
+        pcp = evaluate_pcp(predictions, dataset.pcp_truth, actors=dataset.pcp_actors,
+                           frames=sorted(dataset.pcp_truth))
+    mot = None
+    if dataset.tracking_truth:
+        from ..data.detection_layout import annotated_joints
+        from ..evaluation.mot import DEFAULT_JOINTS, evaluate_tracking
+        frames = sorted(dataset.tracking_truth)
+        empty = (np.zeros(0, int), np.zeros((0, NUM_JOINTS, 3)))
+        truth = [dataset.tracking_truth[f] for f in frames]
+        predicted = [tracks.get(f, empty) for f in frames]
+        mot = evaluate_tracking(truth, predicted,
+                                joints=annotated_joints(dataset.tracking_truth, DEFAULT_JOINTS))
+    return pcp, mot
 
 
 # -- node mode --------------------------------------------------------------------------------
@@ -271,17 +271,20 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
     timing = workdir / f'{out.stem}.timing.jsonl'
     env = _child_env(args.domain_id, {} if args.no_dds_profile else dds_profile_env())
     python = sys.executable
-    cfg = config_dir()
-    calibration = data_root() / 'shelf' / 'calibration.json'
+    dataset = args.benchmark
+    rate = dataset.frame_rate
+    files = [config_dir() / 'default.yaml'] + list(dataset.params_files) \
+        + [write_dataset_parameters(workdir / f'{out.stem}.dataset.yaml', dataset)] \
+        + [Path(p) for p in args.params_file]
     logs = {name: open(workdir / f'{out.stem}.{name}.log', 'w')
             for name in ('tracker', 'record', 'replay')}
-    tracker_cmd = [python, '-m', args.tracker_module, '--ros-args',
-                   '--params-file', str(cfg / 'default.yaml'),
-                   '--params-file', str(cfg / 'shelf.yaml'),
-                   '-p', f'calibration_file:={calibration}', '-p', f'seed:={seed}',
-                   # A recording should arrive complete: a best-effort reader loses whole
-                   # 0.5 MB part-field messages when a fragment drops (--param overrides).
-                   '-p', 'qos_reliability:=reliable']
+    tracker_cmd = [python, '-m', args.tracker_module, '--ros-args']
+    for path in files:
+        tracker_cmd += ['--params-file', str(path)]
+    tracker_cmd += ['-p', f'seed:={seed}',
+                    # A recording should arrive complete: a best-effort reader loses whole
+                    # 0.5 MB part-field messages when a fragment drops (--param overrides).
+                    '-p', 'qos_reliability:=reliable']
     if not args.realtime:
         # In lock step the cameras pause while the tracker works: not a dead camera; and a
         # frame is complete once its five 0.5 MB messages are through, which may take longer
@@ -290,9 +293,9 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
                         '-p', 'sync_max_delay:=2.0']
     tracker_cmd += node_parameter_args(params)
     record_cmd = [python, '-m', 'mvbayes_ros.ros.exporter', '--output', str(out),
-                  '--frame-topic', bags.FRAME_TOPIC, '--frame-rate', str(FRAME_RATE),
+                  '--frame-topic', bags.FRAME_TOPIC, '--frame-rate', str(rate),
                   '--timing', str(timing), '--timeout', str(args.timeout)]
-    end = (args.last_frame - FIRST_SCORED) / FRAME_RATE + 0.5 / FRAME_RATE
+    end = (dataset.frames[-1] - dataset.frames[0] + 0.5) / rate
     replay_cmd = [python, '-m', 'mvbayes_ros.ros.replay', str(bag), '--rate', str(args.rate),
                   '--end', f'{end:.4f}', '--wait-for-subscribers', '1', '--wait-topics', '*',
                   '--wait-timeout', '60', '--delay', '1.5', '--publish-log', str(publish_log)]
@@ -333,8 +336,17 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
     wall = time.monotonic() - began
     if not out.is_file():
         raise RuntimeError(f'the recorder wrote nothing; see {workdir / out.stem}.record.log')
-    latencies = _join_latency(publish_log, timing)
+    latencies = _join_latency(publish_log, timing, rate)
     return _finish_run(seed, out, latencies, wall, args)
+
+
+def write_dataset_parameters(path: Path, dataset) -> Path:
+    """Node parameter file of the dataset: its cameras (in the bag's order), its calibration."""
+    import yaml
+    values = {'cameras': [str(c.name) for c in dataset.rig.cameras],
+              'calibration_file': str(Path(dataset.calibration_file).resolve())}
+    path.write_text(yaml.safe_dump({'mvbayes_tracker': {'ros__parameters': values}}))
+    return path
 
 
 def _tail(path, lines: int = 8) -> str:
@@ -344,54 +356,39 @@ def _tail(path, lines: int = 8) -> str:
         return ''
 
 
-def _join_latency(publish_log: Path, timing: Path) -> np.ndarray:
+def _join_latency(publish_log: Path, timing: Path, rate: float = FRAME_RATE) -> np.ndarray:
     published = {}
     if publish_log.is_file():
         for line in publish_log.read_text().splitlines():
             entry = json.loads(line)
-            published[round(entry['stamp'] * FRAME_RATE)] = entry['published']
+            published[round(entry['stamp'] * rate)] = entry['published']
     latencies = []
     if timing.is_file():
         for line in timing.read_text().splitlines():
             entry = json.loads(line)
-            key = round(entry['stamp'] * FRAME_RATE)
+            key = round(entry['stamp'] * rate)
             if key in published:
                 latencies.append(entry['received'] - published[key])
     return np.array(latencies)
 
 
 def _finish_run(seed, out, latencies, wall, args, extra=None) -> RunResult:
+    """Score a run's tracks file against `args.benchmark` (a BenchmarkDataset)."""
     tracks = read_tracks(out)
-    result = score(tracks, args.ground_truth, args.last_frame, args.smooth_sigma)
-    in_range = sum(1 for f in tracks if FIRST_SCORED <= f <= args.last_frame)
-    return RunResult(seed, out, result, latencies, in_range, wall, extra or {})
+    pcp, mot = score(tracks, args.benchmark, args.smooth_sigma)
+    tracked = set(args.benchmark.frames)
+    in_range = sum(1 for f in tracks if f in tracked)
+    return RunResult(seed, out, pcp, latencies, in_range, wall, extra or {}, mot)
 
 
 # -- in-process mode --------------------------------------------------------------------------
 
-def quantise_uint8(fields):
-    """Apply the bag's uint8 encoding and decoding, so in-process input equals the node's."""
-    from ..core.fields import PartFields
-    conf = np.clip(np.rint(fields.conf * 255.0), 0, 255) / 255.0
-    paf = (np.clip(np.rint(fields.paf * 127.0 + 128.0), 1, 255) - 128.0) / 127.0
-    return PartFields(conf.astype(np.float32), paf.astype(np.float32), fields.stride)
-
-
-def frame_inputs(dataset, last: int = LAST_SCORED):
-    """Yield (frame number, stamp, FrameFields) for the scored frames up to `last`."""
-    from ..core.fields import FrameFields
-    from ..data.body25 import to_part_fields
-    for index, frame in enumerate(dataset.frames):
-        if not FIRST_SCORED <= frame <= last:
-            continue
-        fields = [quantise_uint8(to_part_fields(dets, (cam.width, cam.height)))
-                  for dets, cam in zip(dataset.frame_detections(index), dataset.rig.cameras)]
-        stamp = bags.frame_stamp_ns(frame, FRAME_RATE) / 1e9
-        yield frame, stamp, FrameFields.stack(fields, stamp=stamp)
-
-
 def run_in_process(dataset, inputs, out: Path, seed: int, params: dict, args) -> RunResult:
-    """One run of the core tracker on precomputed frames, writing the exporter's format."""
+    """One run of the core tracker on precomputed frames, writing the exporter's format.
+
+    `dataset` gives the rig (a BenchmarkDataset or a data.shelf.ShelfDataset); the run is
+    scored against `args.benchmark`.
+    """
     from ..core.build import build_tracker
     tracker = build_tracker(dataset.rig, dict(params, seed=seed))
     began = time.monotonic()
@@ -474,18 +471,24 @@ def run_ablations(args, params, dataset, runner) -> str:
 
 # -- report -----------------------------------------------------------------------------------
 
-def summary_table(results: List[RunResult]) -> str:
-    """Per-run rows and mean +- std over runs of A1, A3, their mean (aAvg) and gAvg."""
-    actors = sorted(results[0].pcp.per_actor)
-    head = ['seed'.rjust(6)] + [f'A{a + 1}'.rjust(8) for a in actors] + \
-        ['aAvg'.rjust(8), 'gAvg'.rjust(8), 'frames'.rjust(7), 'lat ms'.rjust(8)]
+def summary_table(results: List[RunResult], label=lambda a: f'A{a + 1}') -> str:
+    """Per-run rows and mean +- std over runs of the actors' PCP, aAvg and gAvg.
+
+    Without ground truth (pcp None) only the frames and the latency per run.
+    """
+    scored = results[0].pcp is not None
+    actors = sorted(results[0].pcp.per_actor) if scored else []
+    head = ['seed'.rjust(6)] + [label(a).rjust(8) for a in actors] + \
+        (['aAvg'.rjust(8), 'gAvg'.rjust(8)] if scored else []) + \
+        ['frames'.rjust(7), 'lat ms'.rjust(8)]
     lines = [' '.join(head)]
     for r in results:
         lat = 1000 * float(np.median(r.latencies)) if len(r.latencies) else float('nan')
-        lines.append(' '.join([f'{r.seed:6d}'] + [f'{r.pcp.per_actor[a]:8.2f}' for a in actors]
-                              + [f'{r.pcp.aavg:8.2f}', f'{r.pcp.gavg:8.2f}',
-                                 f'{r.frames_with_output:7d}', f'{lat:8.1f}']))
-    if len(results) > 1:
+        pcp = ([f'{r.pcp.per_actor[a]:8.2f}' for a in actors]
+               + [f'{r.pcp.aavg:8.2f}', f'{r.pcp.gavg:8.2f}']) if scored else []
+        lines.append(' '.join([f'{r.seed:6d}'] + pcp
+                              + [f'{r.frames_with_output:7d}', f'{lat:8.1f}']))
+    if len(results) > 1 and scored:
         def stat(values):
             values = np.array(values, float)
             return f'{values.mean():5.2f}+-{values.std(ddof=0):4.2f}'
@@ -493,6 +496,18 @@ def summary_table(results: List[RunResult]) -> str:
                               + [stat([r.pcp.per_actor[a] for r in results]) for a in actors]
                               + [stat([r.pcp.aavg for r in results]),
                                  stat([r.pcp.gavg for r in results])]))
+    return '\n'.join(lines)
+
+
+def mot_table(results: List[RunResult]) -> str:
+    """CLEAR MOT of the first run (table) and the mean MOTA over runs."""
+    from ..evaluation.mot import summarise
+    lines = [results[0].mot.table()]
+    if len(results) > 1:
+        lines += [f'seed {r.seed}: {summarise(r.mot)}' for r in results]
+        mota = np.array([r.mot.average['mota'] for r in results])
+        lines.append(f'mean MOTA over {len(results)} runs: {mota.mean():.3f} +- '
+                     f'{mota.std(ddof=0):.3f}')
     return '\n'.join(lines)
 
 
@@ -506,109 +521,43 @@ def latency_line(results: List[RunResult]) -> str:
             f'frames')
 
 
-def summary_dict(results: List[RunResult], mode: str, params: dict, last: int) -> dict:
-    """JSON summary of all runs."""
+def summary_dict(results: List[RunResult], mode: str, params: dict, dataset) -> dict:
+    """JSON summary of all runs (`dataset`: the BenchmarkDataset they ran on)."""
     def mean_std(values):
         values = np.array(values, float)
         return {'mean': float(values.mean()), 'std': float(values.std(ddof=0))}
-    actors = sorted(results[0].pcp.per_actor)
-    return {
-        'mode': mode, 'params': params, 'frames': [FIRST_SCORED, last],
+    label = dataset.actor_label
+    summary = {
+        'dataset': dataset.name, 'title': dataset.title, 'mode': mode, 'params': params,
+        'frames': [dataset.frames[0], dataset.frames[-1]],
         'runs': [dict(seed=r.seed, tracks=str(r.tracks_path), wall_s=r.wall_seconds,
                       frames_with_output=r.frames_with_output,
                       latency_ms_median=(float(np.median(r.latencies) * 1000)
                                          if len(r.latencies) else None),
-                      **r.pcp.as_dict()) for r in results],
-        'mean': {**{f'A{a + 1}': mean_std([r.pcp.per_actor[a] for r in results])
-                    for a in actors},
-                 'aAvg': mean_std([r.pcp.aavg for r in results]),
-                 'gAvg': mean_std([r.pcp.gavg for r in results])},
+                      **(r.pcp.as_dict(label) if r.pcp is not None else {}),
+                      **({'mot': r.mot.as_dict()} if r.mot is not None else {}))
+                 for r in results],
     }
+    if results[0].pcp is not None:
+        actors = sorted(results[0].pcp.per_actor)
+        summary['mean'] = {**{label(a): mean_std([r.pcp.per_actor[a] for r in results])
+                              for a in actors},
+                           'aAvg': mean_std([r.pcp.aavg for r in results]),
+                           'gAvg': mean_std([r.pcp.gavg for r in results])}
+    if results[0].mot is not None:
+        summary['mean_mota'] = mean_std([r.mot.average['mota'] for r in results])
+    return summary
 
 
-# -- figure -----------------------------------------------------------------------------------
-
-def make_figure(path: Path, dataset, tracks, ground_truth, frames=None):
-    """Per camera the detections with the tracked skeletons on top, plus 3D tracks over time."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    from ..data.body25 import to_part_fields
-    rig = dataset.rig
-    frames = frames or [f for f in (320, 380, 440) if f in tracks] or sorted(tracks)[:3]
-    colours = plt.get_cmap('tab10')
-    cams = len(rig)
-    fig = plt.figure(figsize=(3.2 * cams, 2.5 * len(frames) + 4.2))
-    grid = fig.add_gridspec(len(frames) + 1, cams, height_ratios=[1] * len(frames) + [1.7])
-    for row, frame in enumerate(frames):
-        index = dataset.frames.index(frame)
-        ids, joints = tracks.get(frame, (np.zeros(0, int), np.zeros((0, NUM_JOINTS, 3))))
-        uv, _ = rig.project(joints) if len(ids) else (None, None)
-        for cam, camera in enumerate(rig.cameras):
-            ax = fig.add_subplot(grid[row, cam])
-            dets = dataset.frame_detections(index)[cam]
-            fields = to_part_fields(dets, (camera.width, camera.height))
-            # sqrt: makes the weaker detections visible beside the strong ones
-            ax.imshow(np.sqrt(fields.conf.max(axis=0)), cmap='gray', vmin=0, vmax=1,
-                      extent=(-fields.stride / 2, fields.conf.shape[2] * fields.stride
-                              - fields.stride / 2, fields.conf.shape[1] * fields.stride
-                              - fields.stride / 2, -fields.stride / 2))
-            for p, track_id in enumerate(ids):
-                colour = colours(int(track_id) % 10)
-                for a, b in LIMBS:
-                    ax.plot(uv[cam, p, [a, b], 0], uv[cam, p, [a, b], 1], '-', color=colour,
-                            lw=1.6)
-                ax.plot(uv[cam, p, :, 0], uv[cam, p, :, 1], 'o', color=colour, ms=2)
-            ax.set_xlim(0, camera.width)
-            ax.set_ylim(camera.height, 0)
-            ax.set_xticks([])
-            ax.set_yticks([])
-            if row == 0:
-                ax.set_title(f'camera {camera.name}', fontsize=9)
-            if cam == 0:
-                ax.set_ylabel(f'frame {frame}', fontsize=9)
-    half = max(1, cams // 2)
-    ax3 = fig.add_subplot(grid[-1, :half], projection='3d')
-    by_track: Dict[int, list] = {}
-    for frame in sorted(tracks):
-        for track_id, pose in zip(*tracks[frame]):
-            hips = 0.5 * (pose[JOINT_INDEX['left_hip']] + pose[JOINT_INDEX['right_hip']])
-            by_track.setdefault(int(track_id), []).append((frame, hips))
-    for track_id, points in by_track.items():
-        t = np.array([f for f, _ in points])
-        xyz = np.array([h for _, h in points])
-        ax3.plot(xyz[:, 0], xyz[:, 1], t, '-', color=colours(track_id % 10), lw=1.5,
-                 label=f'track {track_id}')
-    for frame, gt in sorted(ground_truth.items()):
-        for actor, joints in gt.joints.items():
-            ax3.scatter(joints[14, 0], joints[14, 1], frame, s=1, color='k', alpha=0.3)
-    ax3.set_xlabel('x (m)')
-    ax3.set_ylabel('y (m)')
-    ax3.set_zlabel('frame')
-    ax3.set_title('hip centre of every track over time (black: ground truth)', fontsize=9)
-    if by_track:
-        ax3.legend(fontsize=7, loc='upper left')
-    ax_pose = fig.add_subplot(grid[-1, half:], projection='3d')
-    for frame in frames:
-        for track_id, pose in zip(*tracks.get(frame, ([], []))):
-            for a, b in LIMBS:
-                ax_pose.plot(pose[[a, b], 0], pose[[a, b], 1], pose[[a, b], 2], '-',
-                             color=colours(int(track_id) % 10), lw=1.5)
-        actors = ground_truth[frame].joints.values() if frame in ground_truth else []
-        for joints in actors:
-            for a, b in ((0, 1), (1, 2), (3, 4), (4, 5), (6, 7), (7, 8), (9, 10), (10, 11),
-                         (12, 13), (2, 3), (8, 9), (14, 12)):
-                ax_pose.plot(joints[[a, b], 0], joints[[a, b], 1], joints[[a, b], 2], ':',
-                             color='k', lw=0.8)
-    ax_pose.set_xlabel('x (m)')
-    ax_pose.set_ylabel('y (m)')
-    ax_pose.set_zlabel('z (m)')
-    ax_pose.set_title(f'3D skeletons at frames {", ".join(map(str, frames))} '
-                      '(dotted: ground truth)', fontsize=9)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+def run_line(result: RunResult, label) -> str:
+    """One line per finished run: the actors' PCP, aAvg and gAvg (or the frames tracked)."""
+    if result.pcp is None:
+        return f'{result.frames_with_output} frames tracked'
+    cells = [f'{label(a)} {v:.2f}' for a, v in sorted(result.pcp.per_actor.items())]
+    text = '  '.join(cells + [f'aAvg {result.pcp.aavg:.2f}', f'gAvg {result.pcp.gavg:.2f}'])
+    if result.mot is not None:
+        text += f'  MOTA {result.mot.average["mota"]:.3f}'
+    return text
 
 
 # -- main -------------------------------------------------------------------------------------
@@ -618,16 +567,30 @@ def build_parser():
     parser = argparse.ArgumentParser(prog='shelf_benchmark', description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--output', required=True, help='JSON Lines of the (first) run')
+    parser.add_argument('--dataset', default='shelf', metavar='shelf|campus_synthetic|DIR',
+                        help='what to track: the bundled Shelf session (default), the '
+                        'synthetic Campus scene, or a folder in the Shelf detection layout')
+    parser.add_argument('--ground-truth', metavar='FILE',
+                        help='DIR: ground-truth file (.json, Shelf .txt or actorsGT.mat) '
+                        'instead of the one found in DIR')
+    parser.add_argument('--no-ground-truth', action='store_true',
+                        help='DIR: do not score, even when DIR has ground truth')
+    parser.add_argument('--frame-rate', type=float, default=FRAME_RATE,
+                        help='DIR: frames per second of the recording (stamps)')
+    parser.add_argument('--params-file', action='append', default=[], metavar='YAML',
+                        help="extra node parameter file, after the dataset's (repeatable)")
     parser.add_argument('--runs', type=int, default=1, help='runs with seeds seed, seed+1, ..')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE')
     parser.add_argument('--figure', help='write the picture here (PNG)')
     parser.add_argument('--summary', help='write a JSON summary here')
     parser.add_argument('--in-process', action='store_true', help='core tracker, no ROS')
-    parser.add_argument('--bag', default='out/shelf_bag', help='bag folder (built if missing)')
+    parser.add_argument('--bag', default=None,
+                        help='bag folder, built if missing (default: out/shelf_bag for Shelf, '
+                        'else <output>.bag)')
     parser.add_argument('--rebuild-bag', action='store_true')
     parser.add_argument('--realtime', action='store_true',
-                        help='replay at 25 Hz x rate without waiting for the tracker')
+                        help='replay at the frame rate x rate without waiting for the tracker')
     parser.add_argument('--rate', type=float, default=1.0, help='replay speed factor')
     parser.add_argument('--step-timeout', type=float, default=10.0,
                         help='lock step: longest wait for the answer to a frame (s)')
@@ -638,9 +601,17 @@ def build_parser():
                         help='score after temporal Gaussian smoothing of the tracks (the '
                         "paper's evaluation; 0: raw tracks, the default)")
     parser.add_argument('--ablations', action='store_true',
-                        help="run the paper's Table 3 ablations (plus --param) in one table")
-    parser.add_argument('--last-frame', type=int, default=LAST_SCORED,
-                        help='last tracked and scored frame (<= 450; shorter for smoke tests)')
+                        help="Shelf: the paper's Table 3 ablations (plus --param) in one table")
+    parser.add_argument('--last-frame', type=int, default=None,
+                        help='last tracked and scored frame (Shelf: 301..450, default 450; '
+                        'else default: the last one)')
+    campus = parser.add_argument_group('campus_synthetic')
+    campus.add_argument('--people', type=int, default=3, help='people in the scene')
+    campus.add_argument('--num-frames', type=int, default=200, help='frames in the scene')
+    campus.add_argument('--scene-seed', type=int, default=0, help='seed of the scene')
+    campus.add_argument('--scene-dir', default=None,
+                        help='where the scene is written in the detection layout (default: '
+                        'out/campus_synthetic/seed<S>_p<P>_f<F>)')
     parser.add_argument('--no-dds-profile', action='store_true',
                         help='do not give the children the Fast DDS large-data profile')
     parser.add_argument('--tracker-module', default='mvbayes_ros.ros.tracker_node',
@@ -650,6 +621,25 @@ def build_parser():
     return parser
 
 
+def load_benchmark_dataset(args):
+    """Return the BenchmarkDataset named by --dataset (ValueError: a readable message)."""
+    if args.dataset == 'shelf':
+        return datasets.shelf_dataset(LAST_SCORED if args.last_frame is None
+                                      else args.last_frame)
+    if args.ablations:
+        raise ValueError("--ablations compares with the paper's Shelf table: only with "
+                         '--dataset shelf')
+    if args.dataset == 'campus_synthetic':
+        folder = args.scene_dir or (f'out/campus_synthetic/seed{args.scene_seed}_'
+                                    f'p{args.people}_f{args.num_frames}')
+        return datasets.campus_synthetic_dataset(folder, args.people, args.num_frames,
+                                                 args.scene_seed, args.last_frame)
+    if args.frame_rate <= 0:
+        raise ValueError('--frame-rate must be positive')
+    return datasets.recording_dataset(args.dataset, args.last_frame, args.ground_truth,
+                                      not args.no_ground_truth, args.frame_rate)
+
+
 def main(argv=None) -> int:
     """Entry point."""
     args = build_parser().parse_args(argv)
@@ -657,66 +647,85 @@ def main(argv=None) -> int:
         params = dict(parse_param(p) for p in args.param)
         if args.runs < 1:
             raise ValueError('--runs must be >= 1')
-        if not FIRST_SCORED < args.last_frame <= LAST_SCORED:
-            # Frames after 450 have no public ground truth: never scored, never tuned on.
-            raise ValueError(f'--last-frame must lie in {FIRST_SCORED + 1}..{LAST_SCORED}')
-        from ..data.shelf import load_shelf
-        dataset = load_shelf(data_root() / 'shelf')
+        for path in args.params_file:
+            if not Path(path).is_file():
+                raise ValueError(f'--params-file {path}: no such file')
+        dataset = load_benchmark_dataset(args)
+        run_params = dict(params)
+        if args.in_process:  # what the node would read from the dataset's and the user's files
+            run_params = {}
+            for path in list(dataset.params_files) + list(args.params_file):
+                run_params.update(datasets.yaml_tracker_params(path))
+            run_params.update(params)
     except ValueError as err:
         print(f'shelf_benchmark: error: {err}', file=sys.stderr)
         return 2
-    args.ground_truth = dataset.ground_truth
+    args.benchmark = dataset
     if args.domain_id is None:
         args.domain_id = random.SystemRandom().randint(1, 101)
     output = Path(args.output)
     output.parent.mkdir(parents=True, exist_ok=True)
     mode = 'in-process' if args.in_process else 'node'
-    print(f'shelf_benchmark: {mode} mode, frames {FIRST_SCORED}..{args.last_frame}, '
-          f'{args.runs} run(s) from seed {args.seed}, params {params or "default"}')
+    first, last = dataset.frames[0], dataset.frames[-1]
+    print(f'shelf_benchmark: {dataset.title}, {mode} mode, frames {first}..{last}, '
+          f'{len(dataset.rig)} cameras, {args.runs} run(s) from seed {args.seed}, params '
+          f'{params or "default"}')
+    for note in dataset.notes:
+        print(f'  {note}')
     results = []
     try:
         if args.in_process:
-            inputs = list(frame_inputs(dataset, args.last_frame))
+            inputs = list(frame_inputs(dataset))
         else:
-            bag = ensure_bag(Path(args.bag), args.last_frame, args.rebuild_bag)
+            bag = Path(args.bag) if args.bag else dataset.default_bag or \
+                output.with_name(f'{output.stem}.bag')
+            bag = datasets.ensure_bag(dataset, bag, args.rebuild_bag)
 
-        def runner(out, seed, run_params):
+        def runner(out, seed, overrides):
             if args.in_process:
-                return run_in_process(dataset, inputs, out, seed, run_params, args)
-            return run_node(bag, out, seed, run_params, args)
+                return run_in_process(dataset, inputs, out, seed, overrides, args)
+            return run_node(bag, out, seed, overrides, args)
         if args.ablations:
-            table = run_ablations(args, params, dataset, runner)
-            print(f'\nablations ({mode}, {args.runs} run(s) each, frames '
-                  f'{FIRST_SCORED}..{args.last_frame}; paper: Table 3, Shelf, 10 runs):')
+            table = run_ablations(args, run_params, dataset, runner)
+            print(f'\nablations ({mode}, {args.runs} run(s) each, frames {first}..{last}; '
+                  'paper: Table 3, Shelf, 10 runs):')
             print(table)
             return 0
         for run in range(args.runs):
             seed = args.seed + run
             out = output if run == 0 else output.with_name(
                 f'{output.stem}.seed{seed}{output.suffix}')
-            result = runner(out, seed, params)
+            result = runner(out, seed, run_params)
             results.append(result)
-            print(f'run {run + 1}/{args.runs} (seed {seed}): A1 '
-                  f'{result.pcp.per_actor.get(0, float("nan")):.2f}  A3 '
-                  f'{result.pcp.per_actor.get(2, float("nan")):.2f}  aAvg {result.pcp.aavg:.2f}'
-                  f'  gAvg {result.pcp.gavg:.2f}  ({result.wall_seconds:.0f} s)', flush=True)
+            print(f'run {run + 1}/{args.runs} (seed {seed}): '
+                  f'{run_line(result, dataset.actor_label)}  ({result.wall_seconds:.0f} s)',
+                  flush=True)
     except (RuntimeError, ValueError, OSError) as err:
         print(f'shelf_benchmark: error: {err}', file=sys.stderr)
         return 1
-    print('\nPCP of the first run, per part (standard Shelf protocol):')
-    print(results[0].pcp.table())
-    print(f'\nruns ({mode}; frames {FIRST_SCORED}..{args.last_frame}):')
-    print(summary_table(results))
+    first_run = results[0]
+    if first_run.pcp is not None:
+        protocol = 'standard Shelf protocol' if dataset.name == 'shelf' else \
+            'Shelf protocol, per ground-truth id'
+        print(f'\nPCP of the first run, per part ({protocol}; {dataset.title}):')
+        print(first_run.pcp.table(dataset.actor_label))
+    if first_run.mot is not None:
+        print(f'\nCLEAR MOT of the first run (within 10 cm per joint, 0.2 m per person; '
+              f'{dataset.title}):')
+        print(mot_table(results))
+    print(f'\nruns ({mode}; frames {first}..{last}):')
+    print(summary_table(results, dataset.actor_label))
     print(latency_line(results))
-    print('paper (Kwon, Tanke and Gall, ACCV 2020) on Shelf: A1 99.5, A3 97.8')
+    if dataset.reference:
+        print(dataset.reference)
     if args.summary:
-        summary = summary_dict(results, mode, params, args.last_frame)
+        summary = summary_dict(results, mode, params, dataset)
         Path(args.summary).write_text(json.dumps(summary, indent=1))
     if args.figure:
-        make_figure(Path(args.figure), dataset, read_tracks(results[0].tracks_path),
-                    dataset.ground_truth)
+        from .benchmark_figure import make_figure
+        make_figure(Path(args.figure), dataset, read_tracks(first_run.tracks_path))
         print(f'figure: {args.figure}')
-    print(f'tracks: {results[0].tracks_path}')
+    print(f'tracks: {first_run.tracks_path}')
     return 0
 
 
