@@ -53,6 +53,10 @@ mvbayes_tracker:
       joint_std: 0.03
       joint_std_wide: 0.1
       refine_wide_fraction: 0.2
+      lost_joint_confidence: 0.05
+      refine_prior_std: 0.2
+      exclusion_radius: 0.25
+      limb_length_tolerance: 0.02
       tracking: true
       peak_threshold: 0.3
       epipolar_threshold_px: 15.0
@@ -71,4 +75,5 @@ mvbayes_tracker:
       max_new_tracks: 10
       # world_bounds: [xmin, ymin, zmin, xmax, ymax, zmax]  (unset: none)
       estimate_weights: joint
+      track_velocity: 0.5
       subtraction_radius_px: 12.0

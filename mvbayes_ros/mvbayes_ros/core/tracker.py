@@ -15,12 +15,19 @@ from typing import List, Optional, Tuple
 import numpy as np
 import torch
 
+from .body_prior import exclusion_log_prior, LimbLengthPrior
 from .cameras import CameraRig
 from .fields import FrameFields
 from .initialisation import PoseInitialiser
 from .observation import FrameObservation, TorchRig
 from .resampling import split_evenly, stochastic_universal_sampling
-from .skeleton import NUM_JOINTS
+from .skeleton import JOINT_INDEX, NUM_JOINTS
+
+
+MAX_BODY_STEP = 0.2
+"""Metres a torso moves at most in one frame (5 m/s at 25 Hz); longer is a jump."""
+TORSO = [JOINT_INDEX[name] for name in ('left_hip', 'right_hip', 'left_shoulder',
+                                        'right_shoulder', 'neck')]
 
 
 @dataclass
@@ -46,6 +53,20 @@ class TrackerConfig:
     moves 10-15 cm per frame at 25 Hz, beyond the reach of joint_std)."""
     refine_wide_fraction: float = 0.2
     """Fraction of the refinement candidates drawn with joint_std_wide (0: the paper's search)."""
+    lost_joint_confidence: float = 0.05
+    """Best-view confidence of an output joint below which it counts as unseen (its motion
+    does not count towards track_velocity)."""
+    refine_prior_std: float = 0.2
+    """Std in metres of a Gaussian prior on a refinement move (0: none, the paper's search).
+    Where evidence along a line of sight is flat (one view sees a joint), candidates tie and
+    the search random-walks in depth; the prior keeps a joint where prediction put it."""
+    exclusion_radius: float = 0.25
+    """Refinement penalises moving a joint closer than this (m) to the same joint of another
+    track (0: off): in a crowd, joints hop onto a neighbour whose peaks support them."""
+    limb_length_tolerance: float = 0.02
+    """Std in metres of a soft penalty on refinement candidates whose limbs leave
+    skeleton.LIMB_LENGTH_RANGE (0: none, the paper's search); keeps weakly seen joints on
+    their body."""
     tracking: bool = True
     """Off: forget all tracks every frame, i.e. only pose initialisation (ablation)."""
     peak_threshold: float = 0.3
@@ -86,6 +107,10 @@ class TrackerConfig:
     or 'pose' (Eq. 6 over all cameras, as the paper's text)."""
     subtraction_radius_px: float = 12.0
     """Radius of the analytic confidence subtraction (used when no network is loaded)."""
+    track_velocity: float = 0.5
+    """Gain of the track's body velocity (its torso's, from the last two output poses) added
+    to every sample's forecast (0: none). It carries the joints no view sees along with a
+    walking person; a track's velocity is far less noisy than one from refined samples."""
 
     def __post_init__(self):
         for name in ('num_samples', 'paf_samples', 'refine_samples', 'min_joints',
@@ -96,6 +121,10 @@ class TrackerConfig:
                      'reprojection_threshold_px'):
             if not getattr(self, name) > 0:
                 raise ValueError(f'TrackerConfig.{name} must be > 0')
+        for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
+                     'track_velocity'):
+            if getattr(self, name) < 0:
+                raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if self.cluster_linkage not in ('ward', 'average', 'complete', 'single', 'centroid'):
             raise ValueError(f'TrackerConfig.cluster_linkage: unknown {self.cluster_linkage!r}')
         if self.estimate_weights not in ('joint', 'pose'):
@@ -141,6 +170,7 @@ class _Track:
     frames_unobserved: int = 0
     score: float = 0.0
     reseeds: int = 0
+    velocity: np.ndarray = field(default=None)
     mean: np.ndarray = field(default=None)
     spread: np.ndarray = field(default=None)
     confidence: np.ndarray = field(default=None)
@@ -159,6 +189,8 @@ class Tracker:
         self.device = torch.device(device)
         self.torch_rig = TorchRig(rig, self.device)
         self.initialiser = PoseInitialiser(rig, config)
+        self.limb_prior = LimbLengthPrior(config.limb_length_tolerance, self.device) \
+            if config.limb_length_tolerance > 0 else None
         self.rng = torch.Generator(device=self.device)
         self.reseed(seed)
         self.tracks: List[_Track] = []
@@ -216,7 +248,16 @@ class Tracker:
         samples = torch.cat([t.samples for t in self.tracks])
         states = [t.state for t in self.tracks]
         state = None if any(s is None for s in states) else torch.cat(states)
-        return self.motion.predict(samples, state)
+        samples, state = self.motion.predict(samples, state)
+        if self.config.track_velocity > 0:
+            velocity = np.stack([t.velocity if t.velocity is not None
+                                 else np.zeros((NUM_JOINTS, 3), np.float32)
+                                 for t in self.tracks])
+            velocity = torch.as_tensor(velocity, dtype=samples.dtype, device=self.device)
+            n = self.config.num_samples
+            samples = samples + self.config.track_velocity * \
+                velocity.repeat_interleave(n, dim=0)
+        return samples, state
 
     def _store(self, samples, state):
         n = self.config.num_samples
@@ -252,20 +293,35 @@ class Tracker:
         """
         cfg = self.config
         s = samples.shape[0]
-        offsets = torch.randn((cfg.refine_samples + 1, NUM_JOINTS, 3), generator=self.rng,
-                              device=self.device)
+        unit = torch.randn((cfg.refine_samples + 1, NUM_JOINTS, 3), generator=self.rng,
+                           device=self.device)
         wide = int(round(cfg.refine_wide_fraction * cfg.refine_samples))
-        scale = torch.full((cfg.refine_samples + 1, 1, 1), cfg.joint_std, device=self.device)
+        scale = torch.full((cfg.refine_samples + 1, NUM_JOINTS, 1), cfg.joint_std,
+                           device=self.device)
         scale[len(scale) - wide:] = cfg.joint_std_wide
-        offsets = offsets * scale
-        offsets[0] = 0.0                                            # candidate 0: no move
+        unit[0] = 0.0                                               # candidate 0: no move
         pairs = obs.groups[group_of_sample]
         n = cfg.num_samples
-        best = torch.cat([
-            self._pair_log_confidence(obs, samples[k:k + n], offsets, pairs[k:k + n]).argmax(2)
-            for k in range(0, s, n)])                               # (S, J)
-        joint = torch.arange(NUM_JOINTS, device=self.device)
-        return samples + offsets[best, joint[None].expand(s, -1)]
+        # Where every track's joints are before refinement (for the exclusion prior).
+        centres = samples.reshape(-1, n, NUM_JOINTS, 3).mean(1)   # (T, J, 3)
+
+        def chunk_best(k):
+            # Chunk k // n holds one track's samples (callers may also refine bare samples).
+            offsets = unit * scale
+            score = self._pair_log_confidence(obs, samples[k:k + n], offsets, pairs[k:k + n])
+            if self.limb_prior is not None:
+                score = score + self.limb_prior.log_prior(samples[k:k + n], offsets)
+            if cfg.exclusion_radius > 0 and len(centres) > 1:
+                others = torch.cat([centres[:k // n], centres[k // n + 1:]])
+                score = score + exclusion_log_prior(samples[k:k + n], offsets, others,
+                                                    cfg.exclusion_radius)
+            if cfg.refine_prior_std > 0:
+                # Log prior of each move, (J, M): shared by the samples (common random numbers).
+                score = score - 0.5 * offsets.square().sum(-1).T / cfg.refine_prior_std ** 2
+            best = score.argmax(2)                                  # (n, J)
+            return offsets[best, torch.arange(NUM_JOINTS, device=self.device)[None]]
+
+        return samples + torch.cat([chunk_best(k) for k in range(0, s, n)])
 
     def _pair_log_confidence(self, obs: FrameObservation, samples, offsets, pairs):
         """Sum over each sample's camera pair of log(confidence + eps) at samples + offsets.
@@ -352,10 +408,31 @@ class Tracker:
         k = min(2, int(obs.present.sum()))
         best_conf = conf.topk(k, dim=0).values.mean(0)
         for i, track in enumerate(self.tracks):
-            track.mean = mean[i].cpu().numpy()
+            new_mean = mean[i].cpu().numpy()
+            confidence = best_conf[i].cpu().numpy()
+            track.velocity = self._joint_velocity(track, new_mean, confidence)
+            track.mean = new_mean
             track.spread = spread[i].cpu().numpy()
             track.confidence = best_conf[i].cpu().numpy()
             track.score = float(score[i])
+
+    def _joint_velocity(self, track: '_Track', new_mean: np.ndarray, confidence: np.ndarray):
+        """Return the body's velocity between the last two outputs, for every joint (J, 3).
+
+        The mean step of the torso joints seen in both is given to every joint: limbs swing
+        about the torso, which is the forecast's job. Torso joints lost in either frame, or
+        that jumped further than a body moves in a frame (a re-found joint, a re-seeded
+        track), do not count; with none left, None.
+        """
+        if track.mean is None or track.confidence is None:
+            return None
+        step = (new_mean - track.mean)[TORSO]
+        usable = (confidence[TORSO] >= self.config.lost_joint_confidence) & \
+            (track.confidence[TORSO] >= self.config.lost_joint_confidence) & \
+            (np.linalg.norm(step, axis=-1) <= MAX_BODY_STEP)
+        if not usable.any():
+            return None
+        return np.repeat(step[usable].mean(0, keepdims=True), NUM_JOINTS, 0).astype(np.float32)
 
     def _manage_tracks(self):
         cfg = self.config
@@ -453,6 +530,7 @@ class Tracker:
             track.samples, track.state = samples, self.motion.initial_state(samples)
             track.frames_unobserved = 0
             self._estimate_single(obs, track)
+            track.velocity = None      # the old samples' motion is not the new ones'
             track.reseeds += 1
             return track
         track = _Track(self._next_id, samples, self.motion.initial_state(samples))

@@ -1,0 +1,64 @@
+"""The refinement priors: limb lengths in range, and people's joints kept apart."""
+from mvbayes_ros.core.body_prior import exclusion_log_prior, LimbLengthPrior
+from mvbayes_ros.core.skeleton import JOINT_INDEX, NUM_JOINTS
+import numpy as np
+import pytest
+import torch
+
+# A standing person (metres): x to the left, z up.
+POSE = np.array([
+    [0.10, 0.0, 0.95], [0.10, 0.0, 0.50], [0.10, 0.0, 0.08],     # left hip, knee, ankle
+    [-0.10, 0.0, 0.95], [-0.10, 0.0, 0.50], [-0.10, 0.0, 0.08],  # right hip, knee, ankle
+    [0.18, 0.0, 1.45], [0.20, 0.0, 1.17], [0.22, 0.0, 0.92],     # left shoulder, elbow, wrist
+    [-0.18, 0.0, 1.45], [-0.20, 0.0, 1.17], [-0.22, 0.0, 0.92],  # right arm
+    [0.0, 0.0, 1.50], [0.0, 0.05, 1.68],                          # neck, nose
+], np.float32)
+WRIST = JOINT_INDEX['left_wrist']
+
+
+def _offsets(moves):
+    """Candidate offsets (M, J, 3) moving only the left wrist."""
+    offsets = torch.zeros((len(moves), NUM_JOINTS, 3))
+    offsets[:, WRIST] = torch.tensor(moves, dtype=torch.float32)
+    return offsets
+
+
+def test_moves_within_the_range_cost_nothing_and_stretching_costs():
+    prior = LimbLengthPrior(0.02)
+    samples = torch.as_tensor(POSE)[None]
+    log_prior = prior.log_prior(samples, _offsets([[0, 0, 0], [0.05, 0, 0], [0, 0, -0.5]]))
+    assert log_prior.shape == (1, NUM_JOINTS, 3)
+    assert log_prior[0, WRIST, 0] == 0.0 and log_prior[0, WRIST, 1] == 0.0
+    # Forearm 0.25 -> 0.75 m: 0.30 m beyond its range (at most 0.45 m) at 2 cm tolerance.
+    assert log_prior[0, WRIST, 2] == pytest.approx(-0.5 * (0.30 / 0.02) ** 2, rel=0.02)
+    # The other joints did not move: no cost for them.
+    assert torch.all(log_prior[0, :WRIST] == 0.0)
+
+
+def test_a_stretched_limb_prefers_the_move_back():
+    prior = LimbLengthPrior(0.02)
+    stretched = POSE.copy()
+    stretched[WRIST, 2] -= 0.6                                   # forearm 0.85 m
+    log_prior = prior.log_prior(torch.as_tensor(stretched)[None],
+                                _offsets([[0, 0, 0], [0, 0, 0.1], [0, 0, -0.1]]))[0, WRIST]
+    assert log_prior[1] > log_prior[0] > log_prior[2]
+
+
+def test_exclusion_keeps_a_joint_off_another_persons_same_joint():
+    samples = torch.as_tensor(POSE)[None]
+    neighbour = torch.as_tensor(POSE)[None].clone()
+    neighbour[0, :, 0] += 0.5                                    # someone 0.5 m to the left
+    neighbour[0, WRIST] = samples[0, WRIST] + torch.tensor([0.12, 0.0, 0.0])
+    moves = _offsets([[0, 0, 0], [0.1, 0, 0], [-0.1, 0, 0]])
+    log_prior = exclusion_log_prior(samples, moves, neighbour, radius=0.25)
+    assert log_prior.shape == (1, NUM_JOINTS, 3)
+    towards, away = log_prior[0, WRIST, 1], log_prior[0, WRIST, 2]
+    assert towards < log_prior[0, WRIST, 0] < away <= 0.0
+    # Joints further than the radius from the neighbour's same joint cost nothing.
+    assert torch.all(log_prior[0, JOINT_INDEX['left_hip']] == 0.0)
+    assert torch.all(exclusion_log_prior(samples, moves, neighbour[:0], 0.25) == 0.0)
+
+
+def test_tolerance_must_be_positive():
+    with pytest.raises(ValueError):
+        LimbLengthPrior(0.0)
