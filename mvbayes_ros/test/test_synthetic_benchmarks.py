@@ -86,13 +86,27 @@ def test_tracking_scene_is_crowded_and_changing():
 def test_tracking_benchmark_scores_both_runs(tmp_path, capsys):
     path = tmp_path / 'tracking.json'
     tracking_benchmark.main(['--frames', '4', '--people', '2', '--cameras', '3',
-                             '--hide-events', '0', '--json', str(path),
+                             '--hide-events', '0', '--scenes', '1', '--json', str(path),
                              '--write-dataset', str(tmp_path / 'dataset')] + FALLBACK_MODELS)
     results = json.loads(path.read_text())
+    scene = results['scenes']['0']
     for run in ('tracking', 'initialisation only'):
-        report = results[run]
+        report = scene[run]
         assert set(report['joints']) == {'nose', 'left_wrist', 'right_wrist', 'left_ankle',
                                          'right_ankle'}
-        assert report['person']['objects'] == results['scene']['person_frames'] == 8
+        assert report['person']['objects'] == scene['scene']['person_frames'] == 8
+        assert results['summary'][run]['mota'] == report['average']['mota']
     assert (tmp_path / 'dataset' / 'detections' / '0.txt').exists()
     assert 'goal' in capsys.readouterr().out
+
+
+def test_tracking_benchmark_averages_over_scenes(tmp_path):
+    path = tmp_path / 'tracking.json'
+    tracking_benchmark.main(['--frames', '3', '--people', '1', '--cameras', '3',
+                             '--hide-events', '0', '--scenes', '2', '--seed', '5',
+                             '--no-baseline', '--json', str(path)] + FALLBACK_MODELS)
+    results = json.loads(path.read_text())
+    assert sorted(results['scenes']) == ['5', '6']
+    per_scene = [results['scenes'][s]['tracking']['average']['mota'] for s in ('5', '6')]
+    assert results['summary']['tracking']['mota_per_scene'] == per_scene
+    assert abs(results['summary']['tracking']['mota'] - sum(per_scene) / 2) < 1e-12

@@ -9,8 +9,11 @@ scored with `evaluation.mot` (nose, wrists, ankles within 10 cm; people within 0
 distance); the goal is a mean MOTA of at least 0.90 and at most one person ID switch per 1000
 person-frames.
 
-    tracking_benchmark [--frames 300] [--people 6] [--cameras 4] [--json PATH]
-                       [--write-dataset DIR] [--param key=value]
+    tracking_benchmark [--frames 300] [--people 6] [--cameras 4] [--seed 0] [--scenes 5]
+                       [--json PATH] [--write-dataset DIR] [--param key=value]
+
+The goal is checked on the mean over `--scenes` scenes (seeds seed, seed + 1, ...): one
+scene's MOTA swings by +-0.2 with who walks where.
 """
 import argparse
 import json
@@ -101,38 +104,19 @@ def scene_statistics(scene: SyntheticScene):
     return truth, stats
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
-    """Run tracking and initialisation-only on one scene and print both score tables."""
-    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--frames', type=int, default=300)
-    parser.add_argument('--people', type=int, default=6)
-    parser.add_argument('--cameras', type=int, default=4)
-    parser.add_argument('--seed', type=int, default=0)
-    parser.add_argument('--hide-events', type=int, default=2,
-                        help='spells per person seen by one camera only (15 frames each)')
-    parser.add_argument('--param', action='append', default=[], metavar='KEY=VALUE',
-                        help='tracker parameter override (JSON value), repeatable')
-    parser.add_argument('--confirmed-only', action='store_true',
-                        help='score only confirmed tracks of the tracking run')
-    parser.add_argument('--no-baseline', action='store_true',
-                        help='skip the initialisation-only run')
-    parser.add_argument('--json', metavar='PATH', help='write both reports as JSON')
-    parser.add_argument('--write-dataset', metavar='DIR',
-                        help='also write the scene in the Shelf detection layout')
-    args = parser.parse_args(argv)
-    params = _parse_params(args.param)
-
-    scene = make_scene(args.people, args.cameras, args.frames, args.seed,
+def run_scene(args, params, seed: int) -> dict:
+    """Build one studio scene, run tracking (and the baseline), print and return the reports."""
+    scene = make_scene(args.people, args.cameras, args.frames, seed,
                        hide_events=args.hide_events)
     truth, stats = scene_statistics(scene)
-    print(f'scene: {args.cameras} cameras, {args.people} people, {args.frames} frames, '
+    print(f'scene {seed}: {args.cameras} cameras, {args.people} people, {args.frames} frames, '
           f'{stats["person_frames"]} person-frames, {stats["entries"]} entries, '
           f'{stats["exits"]} exits, {100 * stats["occluded_fraction"]:.1f} % of joints in view '
           f'occluded, {100 * stats["joints_in_at_most_one_view"]:.1f} % seen in <= 1 view')
     if args.write_dataset:
-        write_detection_layout(scene, args.write_dataset)
-        print(f'wrote the detection layout to {args.write_dataset}')
-
+        out = args.write_dataset if args.scenes == 1 else f'{args.write_dataset}/scene{seed}'
+        write_detection_layout(scene, out)
+        print(f'wrote the detection layout to {out}')
     runs = [('tracking', dict(params, tracking=True), args.confirmed_only)]
     if not args.no_baseline:
         runs.append(('initialisation only', dict(params, tracking=False), False))
@@ -144,14 +128,58 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f'\n== {name} ({ms:.0f} ms per frame)')
         print(report.table())
         print(summarise(report))
-    tracked = results['tracking']
-    meets = tracked['average']['mota'] >= GOAL_MOTA and \
+    print()
+    return results
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run tracking and initialisation-only on the scenes and print the score tables."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--frames', type=int, default=300)
+    parser.add_argument('--people', type=int, default=6)
+    parser.add_argument('--cameras', type=int, default=4)
+    parser.add_argument('--seed', type=int, default=0, help='seed of the first scene')
+    parser.add_argument('--scenes', type=int, default=5,
+                        help='scenes with seeds seed, seed + 1, ...; the goal is on their mean')
+    parser.add_argument('--hide-events', type=int, default=2,
+                        help='spells per person seen by one camera only (15 frames each)')
+    parser.add_argument('--param', action='append', default=[], metavar='KEY=VALUE',
+                        help='tracker parameter override (JSON value), repeatable')
+    parser.add_argument('--confirmed-only', action='store_true',
+                        help='score only confirmed tracks of the tracking run')
+    parser.add_argument('--no-baseline', action='store_true',
+                        help='skip the initialisation-only run')
+    parser.add_argument('--json', metavar='PATH', help='write every report as JSON')
+    parser.add_argument('--write-dataset', metavar='DIR',
+                        help='also write the scenes in the Shelf detection layout')
+    args = parser.parse_args(argv)
+    if args.scenes < 1:
+        parser.error('--scenes must be >= 1')
+    params = _parse_params(args.param)
+
+    seeds = range(args.seed, args.seed + args.scenes)
+    scenes = {seed: run_scene(args, params, seed) for seed in seeds}
+    names = ['tracking'] + ([] if args.no_baseline else ['initialisation only'])
+    print(f'over {args.scenes} scene(s), seeds {seeds[0]}..{seeds[-1]}:')
+    summary = {}
+    for name in names:
+        mota = [scenes[s][name]['average']['mota'] for s in seeds]
+        switches = [scenes[s][name]['person_id_switches_per_1000'] for s in seeds]
+        summary[name] = {'mota': float(np.mean(mota)), 'mota_per_scene': mota,
+                         'person_id_switches_per_1000': float(np.mean(switches)),
+                         'switches_per_scene': switches}
+        print(f'  {name:20s} mean MOTA {np.mean(mota):.3f} (per scene '
+              f'{" ".join(f"{m:.3f}" for m in mota)}), person ID switches per 1000 '
+              f'person-frames {np.mean(switches):.2f}')
+    tracked = summary['tracking']
+    meets = tracked['mota'] >= GOAL_MOTA and \
         tracked['person_id_switches_per_1000'] <= GOAL_SWITCHES_PER_1000
-    print(f'\ngoal (mean MOTA >= {GOAL_MOTA}, <= {GOAL_SWITCHES_PER_1000} person ID switches per'
+    print(f'goal (mean MOTA >= {GOAL_MOTA}, <= {GOAL_SWITCHES_PER_1000} person ID switches per'
           f' 1000 person-frames): {"met" if meets else "NOT met"}')
     if args.json:
         with open(args.json, 'w') as out:
-            json.dump(results, out, indent=1)
+            json.dump({'scenes': {str(s): scenes[s] for s in seeds}, 'summary': summary,
+                       'params': params}, out, indent=1)
         print(f'wrote {args.json}')
     return 0
 
