@@ -18,62 +18,66 @@ class LimbLengthPrior:
     """Log prior of moving each joint of each sample by each candidate offset."""
 
     def __init__(self, tolerance: float, device='cpu'):
-        """Set up the neighbour tables; `tolerance` (m) is the std of the length excess."""
+        """Set up the limb tables; `tolerance` (m) is the std of the length excess."""
         if not tolerance > 0:
             raise ValueError('LimbLengthPrior tolerance must be > 0')
         self.tolerance = float(tolerance)
-        neighbours = [[] for _ in range(NUM_JOINTS)]
-        for (a, b), (lo, hi) in zip(LIMBS, LIMB_LENGTH_RANGE):
-            neighbours[a].append((b, lo, hi))
-            neighbours[b].append((a, lo, hi))
-        degree = max(len(n) for n in neighbours)
-        index = np.zeros((NUM_JOINTS, degree), np.int64)
-        bounds = np.zeros((NUM_JOINTS, degree, 2), np.float32)
-        used = np.zeros((NUM_JOINTS, degree), bool)
-        for joint, row in enumerate(neighbours):
-            for slot, (other, lo, hi) in enumerate(row):
-                index[joint, slot] = other
-                bounds[joint, slot], used[joint, slot] = (lo, hi), True
         self.device = torch.device(device)
-        self.index = torch.as_tensor(index, device=self.device)          # (J, D)
-        self.low = torch.as_tensor(bounds[..., 0], device=self.device)   # (J, D)
-        self.high = torch.as_tensor(bounds[..., 1], device=self.device)
-        self.used = torch.as_tensor(used, device=self.device)
+        self.ends = torch.as_tensor(np.array(LIMBS), device=self.device)     # (L, 2)
+        bounds = np.array(LIMB_LENGTH_RANGE, np.float32)
+        self.low = torch.as_tensor(bounds[:, 0], device=self.device)[:, None, None]
+        self.high = torch.as_tensor(bounds[:, 1], device=self.device)[:, None, None]
 
     def log_prior(self, samples: torch.Tensor, offsets: torch.Tensor) -> torch.Tensor:
         """Return the log prior (S, J, M) of each move: samples (S, J, 3), offsets (M, J, 3).
 
-        Limb lengths are measured to the neighbours' current positions:
-        |a + o - b|^2 = |a - b|^2 + 2 o.(a - b) + |o|^2, without forming the candidates.
+        Per limb (a, b), moving a by o gives |d + o|^2 = |d|^2 + 2 o.d + |o|^2 with d = a - b
+        (moving b by o: o -> -o), measured to the other end's current position: one batched
+        product for all limbs and both ends, without forming the candidates.
         """
-        diff = samples[:, :, None, :] - samples[:, self.index]              # (S, J, D, 3)
-        base = diff.square().sum(-1)                                        # (S, J, D)
-        cross = torch.einsum('sjdc,mjc->sjdm', diff, offsets)               # (S, J, D, M)
-        step = offsets.square().sum(-1).T                                   # (J, M)
-        length = (base[..., None] + 2.0 * cross + step[None, :, None]).clamp_min(0.0).sqrt()
-        excess = (length - self.high[None, :, :, None]).clamp_min(0.0) + \
-            (self.low[None, :, :, None] - length).clamp_min(0.0)
-        excess = excess * self.used[None, :, :, None]
-        return -0.5 * (excess / self.tolerance).square().sum(2)             # (S, J, M)
+        a, b = self.ends[:, 0], self.ends[:, 1]
+        m = offsets.shape[0]
+        d = (samples[:, a] - samples[:, b]).transpose(0, 1)                  # (L, S, 3)
+        # Both ends at once: moving b by o is moving a by -o.
+        moves = torch.cat([offsets[:, a], -offsets[:, b]]).permute(1, 2, 0)  # (L, 3, 2M)
+        squared = torch.baddbmm(d.square().sum(-1, keepdim=True), d, moves, alpha=2.0)
+        squared += moves.square().sum(1, keepdim=True)
+        length = squared.clamp_min_(0.0).sqrt_()                             # (L, S, 2M)
+        excess = (length - self.high).clamp_min_(0.0) + (self.low - length).clamp_min_(0.0)
+        penalty = excess.div_(self.tolerance).square_().mul_(-0.5)
+        out = torch.zeros((NUM_JOINTS, samples.shape[0], m), device=samples.device)
+        out.index_add_(0, a, penalty[..., :m])
+        out.index_add_(0, b, penalty[..., m:])
+        return out.permute(1, 0, 2)                                          # (S, J, M)
 
 
 def exclusion_log_prior(samples: torch.Tensor, offsets: torch.Tensor, others: torch.Tensor,
-                        radius: float, tolerance: float = 0.03) -> torch.Tensor:
+                        radius: float, tolerance: float = 0.03, reach: float = 0.5
+                        ) -> torch.Tensor:
     """Return the log prior (S, J, M) against moving a joint onto another person's same joint.
 
     samples (S, J, 3) of one track, offsets (M, J, 3), others (T, J, 3): the other tracks'
     current joints. In a crowd, a weakly supported joint (or a whole torso) hops onto a
     neighbour: there the neighbour's own peaks support it in every view. Two people's
     same-type joints are rarely closer than `radius`; inside it the penalty grows with std
-    `tolerance`.
+    `tolerance`. Only the nearest other track per joint counts, and none further than
+    `reach` beyond the radius from this track's mean joint (its samples cannot get there).
     """
+    out = torch.zeros((samples.shape[0], samples.shape[1], offsets.shape[0]),
+                      device=samples.device)
     if len(others) == 0:
-        return torch.zeros((samples.shape[0], samples.shape[1], offsets.shape[0]),
-                           device=samples.device)
-    diff = samples[:, None] - others[None]                                  # (S, T, J, 3)
-    base = diff.square().sum(-1)                                            # (S, T, J)
-    cross = torch.einsum('stjc,mjc->stjm', diff, offsets)                   # (S, T, J, M)
-    step = offsets.square().sum(-1).T                                       # (J, M)
-    distance = (base[..., None] + 2.0 * cross + step[None, None]).clamp_min(0.0).sqrt()
+        return out
+    centre = samples.mean(0)                                                # (J, 3)
+    gap = (others - centre[None]).norm(dim=-1)                              # (T, J)
+    nearest = gap.argmin(0)                                                 # (J,)
+    joints = torch.nonzero(gap.min(0).values < radius + reach).flatten()
+    if len(joints) == 0:
+        return out
+    neighbour = others[nearest[joints], joints]                             # (K, 3)
+    diff = (samples[:, joints] - neighbour[None]).transpose(0, 1)           # (K, S, 3)
+    moves = offsets[:, joints].permute(1, 2, 0)                             # (K, 3, M)
+    distance = (diff.square().sum(-1)[..., None] + 2.0 * torch.bmm(diff, moves)
+                + moves.square().sum(1)[:, None, :]).clamp_min(0.0).sqrt()  # (K, S, M)
     inside = (radius - distance).clamp_min(0.0)
-    return -0.5 * (inside / tolerance).square().sum(1)                      # (S, J, M)
+    out[:, joints] = (-0.5 * (inside / tolerance).square()).transpose(0, 1)
+    return out
