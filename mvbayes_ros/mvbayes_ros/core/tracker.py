@@ -170,7 +170,7 @@ class _Track:
     frames_unobserved: int = 0
     score: float = 0.0
     reseeds: int = 0
-    velocity: np.ndarray = field(default=None)
+    velocity: np.ndarray = field(default=None)   # (3,) body velocity, m per frame
     mean: np.ndarray = field(default=None)
     spread: np.ndarray = field(default=None)
     confidence: np.ndarray = field(default=None)
@@ -251,12 +251,11 @@ class Tracker:
         samples, state = self.motion.predict(samples, state)
         if self.config.track_velocity > 0:
             velocity = np.stack([t.velocity if t.velocity is not None
-                                 else np.zeros((NUM_JOINTS, 3), np.float32)
-                                 for t in self.tracks])
+                                 else np.zeros(3, np.float32) for t in self.tracks])
             velocity = torch.as_tensor(velocity, dtype=samples.dtype, device=self.device)
             n = self.config.num_samples
             samples = samples + self.config.track_velocity * \
-                velocity.repeat_interleave(n, dim=0)
+                velocity.repeat_interleave(n, dim=0)[:, None, :]
         return samples, state
 
     def _store(self, samples, state):
@@ -293,33 +292,35 @@ class Tracker:
         """
         cfg = self.config
         s = samples.shape[0]
-        unit = torch.randn((cfg.refine_samples + 1, NUM_JOINTS, 3), generator=self.rng,
-                           device=self.device)
+        offsets = torch.randn((cfg.refine_samples + 1, NUM_JOINTS, 3), generator=self.rng,
+                              device=self.device)
         wide = int(round(cfg.refine_wide_fraction * cfg.refine_samples))
-        scale = torch.full((cfg.refine_samples + 1, NUM_JOINTS, 1), cfg.joint_std,
-                           device=self.device)
+        scale = torch.full((cfg.refine_samples + 1, 1, 1), cfg.joint_std, device=self.device)
         scale[len(scale) - wide:] = cfg.joint_std_wide
-        unit[0] = 0.0                                               # candidate 0: no move
+        offsets = offsets * scale
+        offsets[0] = 0.0                                            # candidate 0: no move
         pairs = obs.groups[group_of_sample]
         n = cfg.num_samples
-        # Where every track's joints are before refinement (for the exclusion prior).
-        centres = samples.reshape(-1, n, NUM_JOINTS, 3).mean(1)   # (T, J, 3)
+        joint = torch.arange(NUM_JOINTS, device=self.device)[None]
+        # Log prior of each move, (J, M): shared by all samples (common random numbers).
+        move_prior = -0.5 * offsets.square().sum(-1).T / cfg.refine_prior_std ** 2 \
+            if cfg.refine_prior_std > 0 else None
+        # Chunk k // n holds one track's samples; the exclusion prior needs where every
+        # track's joints are before refinement (callers may also refine bare samples).
+        centres = samples.reshape(-1, n, NUM_JOINTS, 3).mean(1) \
+            if cfg.exclusion_radius > 0 and s > n else None
 
         def chunk_best(k):
-            # Chunk k // n holds one track's samples (callers may also refine bare samples).
-            offsets = unit * scale
             score = self._pair_log_confidence(obs, samples[k:k + n], offsets, pairs[k:k + n])
             if self.limb_prior is not None:
                 score = score + self.limb_prior.log_prior(samples[k:k + n], offsets)
-            if cfg.exclusion_radius > 0 and len(centres) > 1:
+            if centres is not None:
                 others = torch.cat([centres[:k // n], centres[k // n + 1:]])
                 score = score + exclusion_log_prior(samples[k:k + n], offsets, others,
                                                     cfg.exclusion_radius)
-            if cfg.refine_prior_std > 0:
-                # Log prior of each move, (J, M): shared by the samples (common random numbers).
-                score = score - 0.5 * offsets.square().sum(-1).T / cfg.refine_prior_std ** 2
-            best = score.argmax(2)                                  # (n, J)
-            return offsets[best, torch.arange(NUM_JOINTS, device=self.device)[None]]
+            if move_prior is not None:
+                score = score + move_prior
+            return offsets[score.argmax(2), joint]                 # (n, J, 3)
 
         return samples + torch.cat([chunk_best(k) for k in range(0, s, n)])
 
@@ -410,19 +411,19 @@ class Tracker:
         for i, track in enumerate(self.tracks):
             new_mean = mean[i].cpu().numpy()
             confidence = best_conf[i].cpu().numpy()
-            track.velocity = self._joint_velocity(track, new_mean, confidence)
+            track.velocity = self._body_velocity(track, new_mean, confidence)
             track.mean = new_mean
             track.spread = spread[i].cpu().numpy()
-            track.confidence = best_conf[i].cpu().numpy()
+            track.confidence = confidence
             track.score = float(score[i])
 
-    def _joint_velocity(self, track: '_Track', new_mean: np.ndarray, confidence: np.ndarray):
-        """Return the body's velocity between the last two outputs, for every joint (J, 3).
+    def _body_velocity(self, track: '_Track', new_mean: np.ndarray, confidence: np.ndarray):
+        """Return the body's velocity (3,) between the last two outputs.
 
-        The mean step of the torso joints seen in both is given to every joint: limbs swing
-        about the torso, which is the forecast's job. Torso joints lost in either frame, or
-        that jumped further than a body moves in a frame (a re-found joint, a re-seeded
-        track), do not count; with none left, None.
+        It is the mean step of the torso joints seen in both, and the forecast gives it to
+        every joint: limbs swing about the torso, which is the motion model's job. Torso
+        joints lost in either frame, or that jumped further than a body moves in a frame (a
+        re-found joint, a re-seeded track), do not count; with none left, None.
         """
         if track.mean is None or track.confidence is None:
             return None
@@ -432,7 +433,7 @@ class Tracker:
             (np.linalg.norm(step, axis=-1) <= MAX_BODY_STEP)
         if not usable.any():
             return None
-        return np.repeat(step[usable].mean(0, keepdims=True), NUM_JOINTS, 0).astype(np.float32)
+        return step[usable].mean(0).astype(np.float32)
 
     def _manage_tracks(self):
         cfg = self.config
