@@ -31,19 +31,14 @@ from typing import Dict, Optional, Tuple
 
 import numpy as np
 
-from .shelf import (GroundTruthFrame, read_camera_detections, read_ground_truth, resolve,
-                    ShelfDataset)
+from .shelf import (GroundTruthFrame, read_camera_detections, read_ground_truth, read_text,
+                    resolve, ShelfDataset)
 from ..core.cameras import load_calibration
 from ..core.skeleton import JOINT_INDEX, JOINT_NAMES, NUM_JOINTS
+from ..evaluation.pcp import ground_truth_from_joints, GT_LAYOUT_JOINTS
 
 GROUND_TRUTH_NAMES = ('ground_truth.json', 'ground_truth.txt', 'actorsGT.mat')
 DEFAULT_FRAME_RATE = 25.0
-
-# 15-joint ground-truth layout (data.shelf.GT_JOINT_NAMES) -> our joints it gives directly;
-# the nose and the neck have no counterpart there.
-_FROM_GT_LAYOUT = {0: 'right_ankle', 1: 'right_knee', 2: 'right_hip', 3: 'left_hip',
-                   4: 'left_knee', 5: 'left_ankle', 6: 'right_wrist', 7: 'right_elbow',
-                   8: 'right_shoulder', 9: 'left_shoulder', 10: 'left_elbow', 11: 'left_wrist'}
 
 TrackingFrame = Tuple[np.ndarray, np.ndarray]  # ids (P,), joints (P, 14, 3), NaN: not given
 
@@ -103,7 +98,7 @@ def read_any_ground_truth(path, num_frames: int):
     name = path.name[:-3] if path.name.endswith('.gz') else path.name
     if name.endswith('.json'):
         tracking = read_ground_truth_json(path)
-        pcp_truth = pcp_truth_from_tracking(tracking)
+        pcp_truth = ground_truth_from_joints(tracking)  # the predictions' head convention
     elif name.endswith('.mat'):
         from .dataset_formats import read_actors_gt
         pcp_truth = read_actors_gt(path, first_frame=0)
@@ -123,16 +118,9 @@ def read_ground_truth_json(path) -> Dict[int, TrackingFrame]:
     """Read ground_truth.json (module docstring) into {frame from 0: (ids, joints (P, 14, 3))}."""
     path = Path(path)
     try:
-        if path.suffix == '.gz':
-            import gzip
-            with gzip.open(path, 'rt') as handle:
-                entries = json.load(handle)
-        else:
-            entries = json.loads(path.read_text())
+        entries = json.loads(read_text(path))
     except json.JSONDecodeError as err:
         raise ValueError(f'{path}:{err.lineno}:{err.colno}: not valid JSON: {err.msg}') from err
-    except (OSError, UnicodeDecodeError, EOFError) as err:
-        raise ValueError(f'cannot read {path}: {err}') from err
     if not isinstance(entries, list):
         raise ValueError(f'{path}: expected a list with one object per frame, got '
                          f'{type(entries).__name__}')
@@ -174,12 +162,6 @@ def read_ground_truth_json(path) -> Dict[int, TrackingFrame]:
     return out
 
 
-def pcp_truth_from_tracking(tracking: Dict[int, TrackingFrame]) -> Dict[int, GroundTruthFrame]:
-    """15-joint PCP ground truth from 14-joint poses (the predictions' head convention)."""
-    from ..evaluation.pcp import ground_truth_from_joints
-    return ground_truth_from_joints(tracking)
-
-
 def tracking_truth_from_gt_layout(truth: Dict[int, GroundTruthFrame]
                                   ) -> Dict[int, TrackingFrame]:
     """14-joint poses from 15-joint ground truth: nose and neck unknown (NaN), invalid: NaN."""
@@ -189,7 +171,7 @@ def tracking_truth_from_gt_layout(truth: Dict[int, GroundTruthFrame]
         joints = np.full((len(ids), NUM_JOINTS, 3), np.nan)
         for p, person in enumerate(ids):
             valid = gt.valid.get(person, np.ones(15, bool))
-            for k, name in _FROM_GT_LAYOUT.items():
+            for k, name in GT_LAYOUT_JOINTS.items():
                 if valid[k]:
                     joints[p, JOINT_INDEX[name]] = gt.joints[person][k]
         out[frame] = (ids, joints)

@@ -43,7 +43,7 @@ class _Tokens:
     def __init__(self, path: Path):
         self.path = path
         values, lines = [], []
-        text = _read_text(path).splitlines()
+        text = read_text(path).splitlines()
         self.num_lines = len(text)
         for number, line in enumerate(text, start=1):
             words = line.split()
@@ -102,7 +102,8 @@ def _is_float(word: str) -> bool:
     return True
 
 
-def _read_text(path: Path) -> str:
+def read_text(path: Path) -> str:
+    """Return a text file's contents (gzip-compressed when it ends in .gz); errors name it."""
     try:
         if path.suffix == '.gz':
             with gzip.open(path, 'rt') as handle:

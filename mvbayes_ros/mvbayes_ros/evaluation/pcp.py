@@ -33,9 +33,10 @@ SCORED_ACTORS = (0, 1, 2)
 HEAD_TOP_SCALE = np.array([0.75, 0.75, 1.5])
 
 # GT joint k <- our joint of that name (the head joints and the mid-hip are derived).
-_DIRECT = {0: 'right_ankle', 1: 'right_knee', 2: 'right_hip', 3: 'left_hip', 4: 'left_knee',
-           5: 'left_ankle', 6: 'right_wrist', 7: 'right_elbow', 8: 'right_shoulder',
-           9: 'left_shoulder', 10: 'left_elbow', 11: 'left_wrist'}
+GT_LAYOUT_JOINTS = {
+    0: 'right_ankle', 1: 'right_knee', 2: 'right_hip', 3: 'left_hip', 4: 'left_knee',
+    5: 'left_ankle', 6: 'right_wrist', 7: 'right_elbow', 8: 'right_shoulder',
+    9: 'left_shoulder', 10: 'left_elbow', 11: 'left_wrist'}
 
 
 def to_gt_layout(joints: np.ndarray) -> np.ndarray:
@@ -44,7 +45,7 @@ def to_gt_layout(joints: np.ndarray) -> np.ndarray:
     if joints.shape[-2:] != (NUM_JOINTS, 3):
         raise ValueError(f'predictions must be (..., {NUM_JOINTS}, 3), got {joints.shape}')
     out = np.empty(joints.shape[:-2] + (15, 3))
-    for k, name in _DIRECT.items():
+    for k, name in GT_LAYOUT_JOINTS.items():
         out[..., k, :] = joints[..., JOINT_INDEX[name], :]
     shoulders = 0.5 * (joints[..., JOINT_INDEX['left_shoulder'], :]
                        + joints[..., JOINT_INDEX['right_shoulder'], :])
