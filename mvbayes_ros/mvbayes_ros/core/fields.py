@@ -71,3 +71,20 @@ class FrameFields:
             stride[i] = f.stride
             present[i] = True
         return FrameFields(conf, paf, stride, present, stamp)
+
+
+def encode_uint8(fields: PartFields):
+    """Quantise part fields to the uint8 message encoding: (conf (14,H,W), paf (14,2,H,W)).
+
+    Confidences in [0, 1] map to 0..255, PAF components in [-1, 1] to 1..255 (q = 0 would
+    decode below -1, so the range is symmetric about 128).
+    """
+    conf = np.clip(np.rint(fields.conf * 255.0), 0, 255).astype(np.uint8)
+    paf = np.clip(np.rint(fields.paf * 127.0 + 128.0), 1, 255).astype(np.uint8)
+    return conf, paf
+
+
+def decode_uint8(q: np.ndarray, signed: bool) -> np.ndarray:
+    """Invert `encode_uint8` for one array: PAF components when signed, else confidences."""
+    q = q.astype(np.float32)
+    return (q - 128.0) / 127.0 if signed else q / 255.0

@@ -31,7 +31,7 @@ from typing import Callable, List, Optional, Protocol, Sequence
 import numpy as np
 
 from ..core.cameras import CameraRig
-from ..core.fields import PartFields
+from ..core.fields import encode_uint8, PartFields
 from ..core.skeleton import JOINT_NAMES, LIMB_NAMES
 
 FRAME_TOPIC = '/dataset/frame'
@@ -145,9 +145,7 @@ class MessageFactory:
             conf = np.frombuffer(np.ascontiguousarray(fields.conf, '<f4').tobytes(), np.uint8)
             paf = np.frombuffer(np.ascontiguousarray(fields.paf, '<f4').tobytes(), np.uint8)
         elif encoding == ENCODING_UINT8:
-            conf = np.clip(np.rint(fields.conf * 255.0), 0, 255).astype(np.uint8).ravel()
-            # q = 0 would decode below -1; the symmetric range is 1..255.
-            paf = np.clip(np.rint(fields.paf * 127.0 + 128.0), 1, 255).astype(np.uint8).ravel()
+            conf, paf = (q.ravel() for q in encode_uint8(fields))
         else:
             raise ValueError(f'unknown encoding {encoding}')
         height, width = fields.conf.shape[1:]

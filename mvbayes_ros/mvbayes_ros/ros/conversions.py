@@ -12,7 +12,7 @@ from mvbayes_msgs.msg import PartFields as PartFieldsMsg
 from mvbayes_msgs.msg import TrackedSkeleton, TrackedSkeletonArray
 import numpy as np
 
-from ..core.fields import PartFields
+from ..core.fields import decode_uint8, encode_uint8, PartFields
 from ..core.skeleton import JOINT_NAMES, LIMB_NAMES, NUM_JOINTS
 
 _TOKEN = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
@@ -70,8 +70,7 @@ def _decode(payload, encoding: int, count: int, what: str, signed: bool) -> np.n
         if len(raw) != count:
             raise InvalidMessage(
                 'wrong_size', f'{what}: expected {count} bytes (uint8), got {len(raw)}')
-        q = np.frombuffer(raw, dtype=np.uint8).astype(np.float32)
-        return (q - 128.0) / 127.0 if signed else q / 255.0
+        return decode_uint8(np.frombuffer(raw, dtype=np.uint8), signed)
     raise InvalidMessage(
         'bad_encoding', f'unknown encoding {encoding} (expected ENCODING_FLOAT32=0 or '
         f'ENCODING_UINT8=1)')
@@ -160,11 +159,9 @@ def part_fields_to_msg(fields: PartFields, image_size, header=None,
         msg.confidence = np.ascontiguousarray(fields.conf, '<f4').tobytes()
         msg.pafs = np.ascontiguousarray(fields.paf, '<f4').tobytes()
     elif encoding == PartFieldsMsg.ENCODING_UINT8:
-        conf_q = np.clip(np.rint(fields.conf * 255.0), 0, 255)
-        # q = 0 would decode below -1; the symmetric range is 1..255.
-        paf_q = np.clip(np.rint(fields.paf * 127.0 + 128.0), 1, 255)
-        msg.confidence = conf_q.astype(np.uint8).tobytes()
-        msg.pafs = paf_q.astype(np.uint8).tobytes()
+        conf_q, paf_q = encode_uint8(fields)
+        msg.confidence = conf_q.tobytes()
+        msg.pafs = paf_q.tobytes()
     else:
         raise ValueError(f'unknown encoding {encoding}')
     return msg

@@ -13,13 +13,13 @@ converted to a bag by `data.bags`, replayed through the node or stepped in-proce
   DIR, with config/campus.yaml. Synthetic: not a Campus result.
 """
 from dataclasses import dataclass, field
+import functools
 import hashlib
 import json
 from pathlib import Path
 import time
 from typing import Callable, Dict, List, Optional
 
-import numpy as np
 
 from ..data import bags
 from ..data.paths import data_root
@@ -63,9 +63,13 @@ class BenchmarkDataset:
         """Whether PCP can be scored."""
         return bool(self.pcp_truth)
 
+    @functools.cached_property
+    def _source_index(self) -> Dict[int, int]:
+        return {frame: i for i, frame in enumerate(self.source.frames)}
+
     def frame_index(self, frame: int) -> int:
         """Position of a dataset frame number in the source."""
-        return list(self.source.frames).index(frame)
+        return self._source_index[frame]
 
 
 def shelf_dataset(last_frame: int = SHELF_LAST) -> BenchmarkDataset:
@@ -75,7 +79,8 @@ def shelf_dataset(last_frame: int = SHELF_LAST) -> BenchmarkDataset:
         raise ValueError(f'--last-frame must lie in {SHELF_FIRST + 1}..{SHELF_LAST}')
     source = bags.ShelfSource(data_root() / 'shelf')
     frames = [f for f in source.frames if SHELF_FIRST <= f <= last_frame]
-    truth = {f: gt for f, gt in source.dataset.ground_truth.items() if f in set(frames)}
+    tracked = set(frames)
+    truth = {f: gt for f, gt in source.dataset.ground_truth.items() if f in tracked}
     return BenchmarkDataset(
         name='shelf', title='Shelf', source=source,
         calibration_file=data_root() / 'shelf' / 'calibration.json',
@@ -190,10 +195,9 @@ def ensure_bag(dataset: BenchmarkDataset, bag: Path, rebuild: bool = False, log=
 
 def quantise_uint8(fields):
     """Apply the bag's uint8 encoding and decoding, so in-process input equals the node's."""
-    from ..core.fields import PartFields
-    conf = np.clip(np.rint(fields.conf * 255.0), 0, 255) / 255.0
-    paf = (np.clip(np.rint(fields.paf * 127.0 + 128.0), 1, 255) - 128.0) / 127.0
-    return PartFields(conf.astype(np.float32), paf.astype(np.float32), fields.stride)
+    from ..core.fields import decode_uint8, encode_uint8, PartFields
+    conf, paf = encode_uint8(fields)
+    return PartFields(decode_uint8(conf, False), decode_uint8(paf, True), fields.stride)
 
 
 def frame_inputs(dataset: BenchmarkDataset):
