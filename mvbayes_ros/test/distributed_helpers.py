@@ -7,7 +7,6 @@ and this test process, which plays the cameras (sensor_msgs/Image, camera_info) 
 the tracker's skeletons, its diagnostics and the producers' part fields.
 """
 import json
-import os
 from pathlib import Path
 import signal
 import subprocess
@@ -20,9 +19,9 @@ from mvbayes_ros.data.synthetic import make_ring_rig, SceneConfig, SyntheticScen
 from mvbayes_ros.ros.conversions import camera_namespace
 from mvbayes_ros.vision import field_codec
 from mvbayes_ros.vision.images import encode_raw
+from node_process import package_env, quick_tracker_command, stamp_of  # noqa: I100
 import numpy as np
 
-PACKAGE_SOURCE_DIR = Path(__file__).resolve().parent.parent
 FPS = 25.0
 IMAGE_SIZE = (480, 360)
 # Per camera: (encoding, field_downsample) of its producer; every wire encoding is exercised.
@@ -54,9 +53,7 @@ class Scene:
 
 def child_env(extra=None) -> dict:
     """Environment of a child process: this source tree first on PYTHONPATH, unbuffered."""
-    env = dict(os.environ, PYTHONUNBUFFERED='1')
-    env['PYTHONPATH'] = os.pathsep.join(
-        [str(PACKAGE_SOURCE_DIR)] + [p for p in [os.environ.get('PYTHONPATH')] if p])
+    env = dict(package_env(), PYTHONUNBUFFERED='1')
     env.update(extra or {})
     return env
 
@@ -122,20 +119,8 @@ def producer_command(scene: Scene, camera: int):
 
 def tracker_command(scene: Scene):
     """Command line of the tracker in part-field mode, tuned for a quick test."""
-    return [sys.executable, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
-            '-p', f"cameras:=[{', '.join(repr(n) for n in scene.names)}]",
-            '-p', f'calibration_file:={scene.calibration}',
-            '-p', 'qos_reliability:=reliable', '-p', 'qos_depth:=20',
-            '-p', 'sync_max_delay:=0.4', '-p', 'sync_camera_timeout:=0.8',
-            '-p', 'tracker.num_samples:=100', '-p', 'tracker.refine_samples:=20',
-            '-p', 'motion_model:=constant_velocity', '-p', 'pose_generator:=gaussian',
-            '-p', 'num_threads:=1', '-p', 'diagnostics_period:=0.3',
-            '-p', 'warning_throttle_period:=0.1']
-
-
-def stamp_of(message) -> float:
-    """Header stamp in seconds."""
-    return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+    return quick_tracker_command(scene.names, scene.calibration, sync_max_delay=0.4,
+                                 sync_camera_timeout=0.8, diagnostics_period=0.3)
 
 
 def frame_of(message) -> int:

@@ -9,7 +9,6 @@ SIGINT.
 import json
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -25,7 +24,8 @@ from mvbayes_ros.data.synthetic import make_ring_rig, SceneConfig, SyntheticScen
 from mvbayes_ros.ros.conversions import camera_namespace, part_fields_to_msg  # noqa: E402
 from mvbayes_ros.ros.markers import JOINTS_NS, LIMBS_NS  # noqa: E402
 from node_process import (kill_if_running, package_env, PACKAGE_SOURCE_DIR,  # noqa: E402, I100
-                          spin_for, stop_node)
+                          quick_tracker_command, spin_for, stamp_of, stop_node,
+                          wait_for_node, wait_for_results)
 import rclpy  # noqa: E402, I100
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
@@ -71,18 +71,9 @@ def run(tmp_path_factory):
     write_calibration(rig, calibration)
     namespaces = [camera_namespace(c.name) for c in rig.cameras]
     env = package_env()
-    command = [
-        sys.executable, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
-        '-p', f"cameras:=[{', '.join(repr(c.name) for c in rig.cameras)}]",
-        '-p', f'calibration_file:={calibration}',
-        '-p', 'qos_reliability:=reliable', '-p', 'qos_depth:=20',
-        '-p', 'sync_max_delay:=0.5', '-p', 'sync_camera_timeout:=5.0',
-        '-p', 'tracker.num_samples:=100', '-p', 'tracker.refine_samples:=20',
-        # The non-learned models: the test must not depend on trained weights.
-        '-p', 'motion_model:=constant_velocity', '-p', 'pose_generator:=gaussian',
-        '-p', 'num_threads:=1', '-p', 'diagnostics_period:=0.5',
-        '-p', 'warning_throttle_period:=0.1',
-    ]
+    command = quick_tracker_command([c.name for c in rig.cameras], calibration,
+                                    sync_max_delay=0.5, sync_camera_timeout=5.0,
+                                    diagnostics_period=0.5)
     node_process = subprocess.Popen(command, env=env, stdout=subprocess.PIPE,
                                     stderr=subprocess.STDOUT, text=True)
     context = rclpy.Context()
@@ -103,15 +94,8 @@ def run(tmp_path_factory):
                  for n in namespaces]
     output = ''
     try:
-        deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
-        while not all(p.get_subscription_count() for p in field_pubs + info_pubs):
-            assert node_process.poll() is None, 'node exited: ' + node_process.stdout.read()
-            assert time.monotonic() < deadline, 'node subscriptions not discovered in time'
-            spin_for(executor, 0.1)
-        while player.count_publishers('/mvbayes/skeletons') == 0:
-            assert time.monotonic() < deadline, 'node publisher not discovered in time'
-            spin_for(executor, 0.1)
-        spin_for(executor, 0.5)  # let the node's subscriptions match ours
+        wait_for_node(player, executor, node_process, field_pubs + info_pubs,
+                      DISCOVERY_TIMEOUT_S)
         bad_at = NUM_FRAMES // 2
         # The whole scene, then its first frames again with their original stamps: a bag loop.
         for k, frame in list(enumerate(frames)) + list(enumerate(frames[:LOOP_FRAMES])):
@@ -140,13 +124,9 @@ def run(tmp_path_factory):
                     continue
                 field_pubs[c].publish(msg)
             spin_for(executor, 0.08)
-        deadline = time.monotonic() + RESULT_TIMEOUT_S
-        while time.monotonic() < deadline:
-            spin_for(executor, 0.2)
-            if len(results['skeletons']) >= NUM_FRAMES + LOOP_FRAMES - 1 \
-                    and len(results['diagnostics']) >= 2:
-                break
-        spin_for(executor, 1.0)  # one more diagnostics period after the last frame
+        expected = NUM_FRAMES + LOOP_FRAMES - 1
+        wait_for_results(executor, lambda: len(results['skeletons']) >= expected
+                         and len(results['diagnostics']) >= 2, RESULT_TIMEOUT_S)
         assert node_process.poll() is None, 'node died during the run'
         output = stop_node(node_process)
     finally:
@@ -157,10 +137,6 @@ def run(tmp_path_factory):
     results.update(frames=frames, returncode=node_process.returncode, output=output,
                    bad_at=bad_at)
     return results
-
-
-def stamp_of(message):
-    return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
 
 
 def first_pass(run):

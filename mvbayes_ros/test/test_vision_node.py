@@ -10,7 +10,6 @@ node keeps tracking.
 """
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -26,7 +25,8 @@ from mvbayes_ros.ros.conversions import camera_namespace  # noqa: E402
 from mvbayes_ros.vision import field_codec  # noqa: E402
 from mvbayes_ros.vision.images import encode_raw  # noqa: E402
 from node_process import (kill_if_running, package_env, PACKAGE_SOURCE_DIR,  # noqa: E402, I100
-                          spin_for, stop_node)
+                          quick_tracker_command, spin_for, stamp_of, stop_node,
+                          wait_for_node, wait_for_results)
 import rclpy  # noqa: E402, I100
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
@@ -73,18 +73,10 @@ def run(tmp_path_factory):
     model = field_codec.write_decoder(tmp / 'codec.onnx', IMAGE_SIZE[0])
     namespaces = [camera_namespace(c.name) for c in rig.cameras]
     env = package_env()
-    command = [
-        sys.executable, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
-        '-p', f"cameras:=[{', '.join(repr(c.name) for c in rig.cameras)}]",
-        '-p', f'calibration_file:={calibration}',
-        '-p', 'input_mode:=images', '-p', f'part_network_model_path:={model}',
-        '-p', 'qos_reliability:=reliable', '-p', 'qos_depth:=20',
-        '-p', 'sync_max_delay:=0.5', '-p', 'sync_camera_timeout:=5.0',
-        '-p', 'tracker.num_samples:=100', '-p', 'tracker.refine_samples:=20',
-        '-p', 'motion_model:=constant_velocity', '-p', 'pose_generator:=gaussian',
-        '-p', 'num_threads:=1', '-p', 'diagnostics_period:=0.5',
-        '-p', 'warning_throttle_period:=0.1',
-    ]
+    command = quick_tracker_command(
+        [c.name for c in rig.cameras], calibration, sync_max_delay=0.5,
+        sync_camera_timeout=5.0, diagnostics_period=0.5,
+        extra=['-p', 'input_mode:=images', '-p', f'part_network_model_path:={model}'])
     node_process = subprocess.Popen(command, env=env, stdout=subprocess.PIPE,
                                     stderr=subprocess.STDOUT, text=True)
     context = rclpy.Context()
@@ -104,15 +96,8 @@ def run(tmp_path_factory):
     output = ''
     bad_at = NUM_FRAMES // 2
     try:
-        deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
-        while not all(p.get_subscription_count() for p in image_pubs + info_pubs):
-            assert node_process.poll() is None, 'node exited: ' + node_process.stdout.read()
-            assert time.monotonic() < deadline, 'node subscriptions not discovered in time'
-            spin_for(executor, 0.1)
-        while player.count_publishers('/mvbayes/skeletons') == 0:
-            assert time.monotonic() < deadline, 'node publisher not discovered in time'
-            spin_for(executor, 0.1)
-        spin_for(executor, 0.5)
+        wait_for_node(player, executor, node_process, image_pubs + info_pubs,
+                      DISCOVERY_TIMEOUT_S)
         for k in range(NUM_FRAMES):
             stamp = Header().stamp
             stamp.sec, stamp.nanosec = divmod(int(round(k * 1e9 / FPS)), 1_000_000_000)
@@ -134,12 +119,8 @@ def run(tmp_path_factory):
                     continue
                 image_pubs[c].publish(image_msg(images[k][c], ENCODINGS[c], stamp))
             spin_for(executor, 0.12)
-        deadline = time.monotonic() + RESULT_TIMEOUT_S
-        while time.monotonic() < deadline:
-            spin_for(executor, 0.2)
-            if len(results['skeletons']) >= NUM_FRAMES and len(results['diagnostics']) >= 2:
-                break
-        spin_for(executor, 1.0)
+        wait_for_results(executor, lambda: len(results['skeletons']) >= NUM_FRAMES
+                         and len(results['diagnostics']) >= 2, RESULT_TIMEOUT_S)
         assert node_process.poll() is None, 'node died during the run'
         output = stop_node(node_process)
     finally:
@@ -150,10 +131,6 @@ def run(tmp_path_factory):
     results.update(frames=frames, returncode=node_process.returncode, output=output,
                    bad_at=bad_at)
     return results
-
-
-def stamp_of(message):
-    return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
 
 
 def test_image_mode_tracks_both_people(run):
