@@ -81,20 +81,20 @@ def run(tmp_path_factory):
         while not current():
             assert (k - first) * PERIOD_S < RESTART_TIMEOUT_S, 'restarted producer lags behind'
             k = play(k)
-        # Let the tracker finish the frames played so far, then take the diagnostics.
-        last = k - 1
-        player.wait_until(lambda: last in player.tracked([last]), DRAIN_TIMEOUT_S,
-                          'the tracker to catch up', children)
-        player.spin_for(0.7)
-        result['incomplete_before_after'] = player.tracking_value('frames_incomplete')
+
+        def incomplete_after_drain(waiting_for):
+            """Let the tracker finish the frames played so far, then read the diagnostics."""
+            last = k - 1
+            player.wait_until(lambda: last in player.tracked([last]), DRAIN_TIMEOUT_S,
+                              waiting_for, children)
+            player.spin_for(0.7)
+            return player.tracking_value('frames_incomplete')
+
+        result['incomplete_before_after'] = incomplete_after_drain('the tracker to catch up')
         result['after_from'] = k
         for _ in range(AFTER):
             k = play(k)
-        last = k - 1
-        player.wait_until(lambda: last in player.tracked([last]), DRAIN_TIMEOUT_S,
-                          'the last frame', children)
-        player.spin_for(0.7)
-        result['incomplete_at_end'] = player.tracking_value('frames_incomplete')
+        result['incomplete_at_end'] = incomplete_after_drain('the last frame')
         result['end'] = k
     finally:
         result['codes'] = {c.name: c.stop() for c in children}

@@ -89,13 +89,17 @@ def test_clock_offset_monitor_warns_once_and_recovers():
     monitor = ClockOffsetMonitor(['a', 'b', 'c'], tolerance=0.1)
     events = []
     offset = {'a': 0.0, 'b': 0.002, 'c': 0.35}     # camera c's machine runs 0.35 s behind
-    for k in range(40):
-        stamp = k * 0.04
-        for camera in 'abc':
-            event = monitor.observe(camera, int((stamp - offset[camera]) * 1e9),
-                                    now=100.0 + stamp + 0.01)
-            if event:
-                events.append(event)
+
+    def play(frames):
+        for k in frames:
+            stamp = k * 0.04
+            for camera in 'abc':
+                event = monitor.observe(camera, int((stamp - offset[camera]) * 1e9),
+                                        now=100.0 + stamp + 0.01)
+                if event:
+                    events.append(event)
+
+    play(range(40))
     assert [(e.kind, e.camera) for e in events] == [('clock_offset', 'c')]
     assert 'camera c' in events[0].detail and '0.348 s behind' in events[0].detail  # the median: b
     assert 'chrony' in events[0].detail
@@ -103,13 +107,7 @@ def test_clock_offset_monitor_warns_once_and_recovers():
     offsets = monitor.offsets()
     assert offsets['c'] == pytest.approx(0.348, abs=1e-6) and abs(offsets['a']) < 0.01
     offset['c'] = 0.0                               # clocks fixed
-    for k in range(40, 80):
-        stamp = k * 0.04
-        for camera in 'abc':
-            event = monitor.observe(camera, int((stamp - offset[camera]) * 1e9),
-                                    now=100.0 + stamp + 0.01)
-            if event:
-                events.append(event)
+    play(range(40, 80))
     assert [(e.kind, e.camera) for e in events[1:]] == [('clock_offset_ok', 'c')]
 
 
