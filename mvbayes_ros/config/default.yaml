@@ -53,10 +53,13 @@ mvbayes_tracker:
       joint_std: 0.03
       joint_std_wide: 0.1
       refine_wide_fraction: 0.2
-      lost_joint_confidence: 0.05
+      seen_confidence: 0.3
       refine_prior_std: 0.2
       exclusion_radius: 0.25
       limb_length_tolerance: 0.02
+      proposal_fraction: 0.2
+      proposal_radius: 0.5
+      proposal_min_pairs: 2
       tracking: true
       peak_threshold: 0.3
       epipolar_threshold_px: 15.0

@@ -140,6 +140,11 @@ def test_inputs_and_estimates():
 
     ids, poses = predictions_from_estimates([Estimate(3), Estimate(4)])
     assert list(ids) == [3, 4] and poses.shape == (2, NUM_JOINTS, 3) and poses[1, 0, 0] == 4
+    uncertain = Estimate(5)
+    uncertain.std = np.full(NUM_JOINTS, 0.02)
+    uncertain.std[[2, 7]] = 0.3
+    _, poses = predictions_from_estimates([uncertain], max_std=0.1)
+    assert np.isnan(poses[0, [2, 7]]).all() and not np.isnan(np.delete(poses[0], [2, 7], 0)).any()
     ids, poses = predictions_from_estimates([])
     assert ids.shape == (0,) and poses.shape == (0, NUM_JOINTS, 3)
     empty = evaluate_tracking([(ids, poses)], [(ids, poses)])

@@ -18,8 +18,9 @@ import torch
 from .body_prior import exclusion_log_prior, LimbLengthPrior
 from .cameras import CameraRig
 from .fields import FrameFields
-from .initialisation import PoseInitialiser
+from .initialisation import find_peaks, PoseInitialiser
 from .observation import FrameObservation, TorchRig
+from .proposals import assign_points, insert_proposals
 from .resampling import split_evenly, stochastic_universal_sampling
 from .skeleton import JOINT_INDEX, NUM_JOINTS
 
@@ -53,9 +54,9 @@ class TrackerConfig:
     moves 10-15 cm per frame at 25 Hz, beyond the reach of joint_std)."""
     refine_wide_fraction: float = 0.2
     """Fraction of the refinement candidates drawn with joint_std_wide (0: the paper's search)."""
-    lost_joint_confidence: float = 0.05
-    """Best-view confidence of an output joint below which it counts as unseen (its motion
-    does not count towards track_velocity)."""
+    seen_confidence: float = 0.3
+    """Part confidence at an output joint from which a view counts as seeing it. The body
+    velocity uses the torso joints two views saw; with none, the last velocity holds."""
     refine_prior_std: float = 0.2
     """Std in metres of a Gaussian prior on a refinement move (0: none, the paper's search).
     Where evidence along a line of sight is flat (one view sees a joint), candidates tie and
@@ -67,6 +68,17 @@ class TrackerConfig:
     """Std in metres of a soft penalty on refinement candidates whose limbs leave
     skeleton.LIMB_LENGTH_RANGE (0: none, the paper's search); keeps weakly seen joints on
     their body."""
+    proposal_fraction: float = 0.2
+    """Fraction of every track's samples whose joints are put at the nearest 3D point
+    triangulated from the detections (0: off, the paper's filter): re-finds joints the local
+    search lost. The weights keep them only where the views support them."""
+    proposal_radius: float = 0.5
+    """A triangulated point proposes a joint of the track whose same joint is nearest, if
+    closer than this (m) or a limb's length from its parent joint."""
+    proposal_min_pairs: int = 2
+    """Camera pairs that must triangulate a proposed point (three views give three; capped at
+    the pairs present): one pair's point is too often a chance match along the epipolar line
+    (false peaks, another person's joint), and in a crowd a wrong proposal steals joints."""
     tracking: bool = True
     """Off: forget all tracks every frame, i.e. only pose initialisation (ablation)."""
     peak_threshold: float = 0.3
@@ -114,7 +126,7 @@ class TrackerConfig:
 
     def __post_init__(self):
         for name in ('num_samples', 'paf_samples', 'refine_samples', 'min_joints',
-                     'frames_kept', 'max_new_tracks'):
+                     'frames_kept', 'max_new_tracks', 'proposal_min_pairs'):
             if getattr(self, name) < 1:
                 raise ValueError(f'TrackerConfig.{name} must be >= 1')
         for name in ('eps', 'joint_std', 'cluster_distance', 'epipolar_threshold_px',
@@ -122,9 +134,11 @@ class TrackerConfig:
             if not getattr(self, name) > 0:
                 raise ValueError(f'TrackerConfig.{name} must be > 0')
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
-                     'track_velocity'):
+                     'track_velocity', 'proposal_radius'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
+        if not 0.0 <= self.proposal_fraction <= 1.0:
+            raise ValueError('TrackerConfig.proposal_fraction must be in [0, 1]')
         if self.cluster_linkage not in ('ward', 'average', 'complete', 'single', 'centroid'):
             raise ValueError(f'TrackerConfig.cluster_linkage: unknown {self.cluster_linkage!r}')
         if self.estimate_weights not in ('joint', 'pose'):
@@ -174,6 +188,7 @@ class _Track:
     mean: np.ndarray = field(default=None)
     spread: np.ndarray = field(default=None)
     confidence: np.ndarray = field(default=None)
+    seen_twice: np.ndarray = field(default=None)  # (J,) bool: two views saw the joint
 
 
 class Tracker:
@@ -233,6 +248,9 @@ class Tracker:
             if cfg.refinement:
                 samples = self._refine(obs, samples, group_of_sample)
             timer.lap('refine')
+            if cfg.proposal_fraction > 0:
+                samples = self._propose(obs, samples)
+                timer.lap('propose')
             self._store(samples, state)
             self._estimate(obs)
             self._manage_tracks()
@@ -378,6 +396,46 @@ class Tracker:
         second = log_conf[pairs[:, 1], rows] * (pairs[:, 1] != pairs[:, 0])[:, None, None]
         return (score + second).transpose(1, 2)                     # (S, J, M)
 
+    def _propose(self, obs: FrameObservation, samples):
+        """Give a fraction of every track's samples the detected joints near it (proposals.py).
+
+        Only joints that two views do not see at the filter's position get proposals: a joint
+        the views support needs none, and a rival point can only pull it off. The detections
+        are the full maps' peaks, triangulated per camera pair and clustered as for
+        initialisation; a point counts the pairs that triangulated it.
+        """
+        cfg = self.config
+        n, t = cfg.num_samples, len(self.tracks)
+        chosen_count = int(round(cfg.proposal_fraction * n))
+        if chosen_count == 0:
+            return samples
+        present = int(obs.present.sum())
+        min_pairs = min(cfg.proposal_min_pairs, present * (present - 1) // 2)
+        peaks = find_peaks(obs.conf, obs.stride, cfg.peak_threshold)
+        points = []
+        for triangulated in self.initialiser.triangulate(peaks, obs.present):
+            counted = np.hstack([triangulated[:, :3], np.ones((len(triangulated), 1))])
+            clusters = self.initialiser.cluster(counted)      # weight column: pair count
+            points.append(clusters[clusters[:, 3] >= min_pairs])
+        by_track = samples.reshape(t, n, NUM_JOINTS, 3)
+        centres = by_track.mean(1)
+        targets, found = assign_points(centres.cpu().numpy(), points, cfg.proposal_radius)
+        found &= ~self._seen_twice(obs, centres).cpu().numpy()
+        if not found.any():
+            return samples
+        chosen = torch.randperm(n, generator=self.rng, device=self.device)[:chosen_count]
+        noise = cfg.joint_std * torch.randn((chosen_count, NUM_JOINTS, 3), generator=self.rng,
+                                            device=self.device)
+        proposed = insert_proposals(by_track, torch.as_tensor(targets, device=self.device),
+                                    torch.as_tensor(found, device=self.device), chosen, noise)
+        return proposed.reshape(t * n, NUM_JOINTS, 3)
+
+    def _seen_twice(self, obs: FrameObservation, joints):
+        """(T, J) bool: joints (T, J, 3) where two views have seen_confidence or more."""
+        conf = obs.points_joint_confidence(joints) * obs.present_t[:, None, None]  # (C, T, J)
+        k = min(2, int(obs.present.sum()))
+        return conf.topk(k, dim=0).values[-1] >= self.config.seen_confidence
+
     # ---------------------------------------------------------------- estimates
     def _estimate(self, obs: FrameObservation):
         """Weighted mean and spread of every track's samples (Sec. 3.4).
@@ -407,32 +465,36 @@ class Tracker:
         score = (obs.all_camera_log_scores(phi) - obs.log_score_floor()) / math.log(10.0)
         conf = conf * obs.present_t[:, None, None]
         k = min(2, int(obs.present.sum()))
-        best_conf = conf.topk(k, dim=0).values.mean(0)
+        best = conf.topk(k, dim=0).values
+        best_conf = best.mean(0)
+        # Two views see a joint where the second best has a detection's confidence there.
+        seen_twice = (best[-1] >= self.config.seen_confidence).cpu().numpy()
         for i, track in enumerate(self.tracks):
             new_mean = mean[i].cpu().numpy()
-            confidence = best_conf[i].cpu().numpy()
-            track.velocity = self._body_velocity(track, new_mean, confidence)
+            track.velocity = self._body_velocity(track, new_mean, seen_twice[i])
             track.mean = new_mean
             track.spread = spread[i].cpu().numpy()
-            track.confidence = confidence
+            track.confidence = best_conf[i].cpu().numpy()
+            track.seen_twice = seen_twice[i]
             track.score = float(score[i])
 
-    def _body_velocity(self, track: '_Track', new_mean: np.ndarray, confidence: np.ndarray):
+    def _body_velocity(self, track: '_Track', new_mean: np.ndarray, seen_twice: np.ndarray):
         """Return the body's velocity (3,) between the last two outputs.
 
-        It is the mean step of the torso joints seen in both, and the forecast gives it to
-        every joint: limbs swing about the torso, which is the motion model's job. Torso
-        joints lost in either frame, or that jumped further than a body moves in a frame (a
-        re-found joint, a re-seeded track), do not count; with none left, None.
+        It is the mean step of the torso joints that two views saw in both frames, and the
+        forecast gives it to every joint: limbs swing about the torso, which is the motion
+        model's job. Steps longer than a body moves in a frame (a re-found joint, a re-seeded
+        track) do not count. With no torso joint left (one view or none sees the body: its
+        depth is free and its estimate lags), the last velocity holds, so that the track
+        coasts along with a walker until two views see them again.
         """
-        if track.mean is None or track.confidence is None:
+        if track.mean is None or track.seen_twice is None:
             return None
         step = (new_mean - track.mean)[TORSO]
-        usable = (confidence[TORSO] >= self.config.lost_joint_confidence) & \
-            (track.confidence[TORSO] >= self.config.lost_joint_confidence) & \
+        usable = seen_twice[TORSO] & track.seen_twice[TORSO] & \
             (np.linalg.norm(step, axis=-1) <= MAX_BODY_STEP)
         if not usable.any():
-            return None
+            return track.velocity
         return step[usable].mean(0).astype(np.float32)
 
     def _manage_tracks(self):

@@ -190,10 +190,17 @@ def evaluate_tracking(ground_truth: Sequence[Frame], predictions: Sequence[Frame
     return TrackingReport(per_joint, person, len(gt), _ids_per_track(gt, pred, person_threshold))
 
 
-def predictions_from_estimates(estimates) -> Frame:
-    """Turn one step's tracker estimates (objects with track_id and joints) into a frame."""
+def predictions_from_estimates(estimates, max_std: Optional[float] = None) -> Frame:
+    """Turn one step's tracker estimates (objects with track_id and joints) into a frame.
+
+    With `max_std`, joints whose sample spread (`std`, metres) exceeds it are not predicted
+    (NaN): how a consumer reads the tracker's uncertainty.
+    """
     ids = np.array([e.track_id for e in estimates], int)
     poses = np.array([np.asarray(e.joints, float) for e in estimates]).reshape(-1, NUM_JOINTS, 3)
+    if max_std is not None and len(estimates):
+        spread = np.array([np.asarray(e.std, float) for e in estimates]).reshape(-1, NUM_JOINTS)
+        poses[spread > max_std] = np.nan
     return ids, poses
 
 
