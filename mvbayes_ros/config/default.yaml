@@ -73,6 +73,7 @@ mvbayes_tracker:
       trigger_threshold: 2.0
       kill_threshold: 0.5
       frames_kept: 10
+      frames_kept_one_view: 20
       confirm_frames: 2
       merge_distance: 0.15
       max_new_tracks: 10

@@ -106,6 +106,11 @@ class TrackerConfig:
     """Track score below which a frame counts as unobserved."""
     frames_kept: int = 10
     """Frames an unobserved track is kept before it ends (authors: 10)."""
+    frames_kept_one_view: int = 20
+    """Frames an unobserved track is kept while one view still sees its body (min_joints
+    joints at seen_confidence in the best view; 0: as frames_kept, the paper's rule). A
+    person seen by one camera cannot score as observed, and a track ended during such a
+    spell comes back under a new ID."""
     confirm_frames: int = 2
     """Observed frames after which a track is confirmed."""
     merge_distance: float = 0.15
@@ -134,7 +139,7 @@ class TrackerConfig:
             if not getattr(self, name) > 0:
                 raise ValueError(f'TrackerConfig.{name} must be > 0')
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
-                     'track_velocity', 'proposal_radius'):
+                     'track_velocity', 'proposal_radius', 'frames_kept_one_view'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if not 0.0 <= self.proposal_fraction <= 1.0:
@@ -189,6 +194,8 @@ class _Track:
     spread: np.ndarray = field(default=None)
     confidence: np.ndarray = field(default=None)
     seen_twice: np.ndarray = field(default=None)  # (J,) bool: two views saw the joint
+    one_view_sees: bool = False   # the best view sees min_joints joints
+    frames_unseen: int = 0        # consecutive frames no view saw the body
 
 
 class Tracker:
@@ -469,6 +476,7 @@ class Tracker:
         best_conf = best.mean(0)
         # Two views see a joint where the second best has a detection's confidence there.
         seen_twice = (best[-1] >= self.config.seen_confidence).cpu().numpy()
+        seen_once = (best[0] >= self.config.seen_confidence).cpu().numpy()
         for i, track in enumerate(self.tracks):
             new_mean = mean[i].cpu().numpy()
             track.velocity = self._body_velocity(track, new_mean, seen_twice[i])
@@ -476,6 +484,7 @@ class Tracker:
             track.spread = spread[i].cpu().numpy()
             track.confidence = best_conf[i].cpu().numpy()
             track.seen_twice = seen_twice[i]
+            track.one_view_sees = bool(seen_once[i].sum() >= self.config.min_joints)
             track.score = float(score[i])
 
     def _body_velocity(self, track: '_Track', new_mean: np.ndarray, seen_twice: np.ndarray):
@@ -507,7 +516,9 @@ class Tracker:
                 track.observed_frames += 1
             else:
                 track.frames_unobserved += 1
-            if track.frames_unobserved > cfg.frames_kept:
+            track.frames_unseen = 0 if track.one_view_sees else track.frames_unseen + 1
+            if track.frames_unseen > cfg.frames_kept or track.frames_unobserved > \
+                    max(cfg.frames_kept, cfg.frames_kept_one_view):
                 self.ended_track_ids.append(track.track_id)
             else:
                 alive.append(track)
@@ -591,7 +602,7 @@ class Tracker:
         if reuse is not None:
             track = reuse
             track.samples, track.state = samples, self.motion.initial_state(samples)
-            track.frames_unobserved = 0
+            track.frames_unobserved = track.frames_unseen = 0
             self._estimate_single(obs, track)
             track.velocity = None      # the old samples' motion is not the new ones'
             track.reseeds += 1
