@@ -416,18 +416,23 @@ class Tracker:
         chosen_count = int(round(cfg.proposal_fraction * n))
         if chosen_count == 0:
             return samples
+        by_track = samples.reshape(t, n, NUM_JOINTS, 3)
+        centres = by_track.mean(1)
+        wanted = ~self._seen_twice(obs, centres).cpu().numpy()         # (T, J)
+        if not wanted.any():
+            return samples
         present = int(obs.present.sum())
         min_pairs = min(cfg.proposal_min_pairs, present * (present - 1) // 2)
         peaks = find_peaks(obs.conf, obs.stride, cfg.peak_threshold)
+        # Only the joint types some track wants: most frames need a few, or none.
+        peaks = peaks[np.isin(peaks[:, 1].astype(int), np.flatnonzero(wanted.any(0)))]
         points = []
         for triangulated in self.initialiser.triangulate(peaks, obs.present):
             counted = np.hstack([triangulated[:, :3], np.ones((len(triangulated), 1))])
             clusters = self.initialiser.cluster(counted)      # weight column: pair count
             points.append(clusters[clusters[:, 3] >= min_pairs])
-        by_track = samples.reshape(t, n, NUM_JOINTS, 3)
-        centres = by_track.mean(1)
         targets, found = assign_points(centres.cpu().numpy(), points, cfg.proposal_radius)
-        found &= ~self._seen_twice(obs, centres).cpu().numpy()
+        found &= wanted
         if not found.any():
             return samples
         chosen = torch.randperm(n, generator=self.rng, device=self.device)[:chosen_count]
