@@ -181,3 +181,22 @@ def test_cameras_with_lens_distortion_track():
         estimates = tracker.step(frame.fields)
         assert len(estimates) == 2
         assert max(_errors(estimates, frame.joints)) < 0.05
+
+
+def test_a_track_one_view_sees_is_kept_longer_than_an_unseen_one():
+    from mvbayes_ros.core.tracker import _Track
+    rig, _ = _scene(num_people=0, frames=1)
+    tracker = build_tracker(rig, {**FAST, 'frames_kept': 3, 'frames_kept_one_view': 8,
+                                  'kill_threshold': 0.5})
+    seen, unseen = (_Track(k, torch.zeros((1, 14, 3)), None, mean=np.full((14, 3), 2.0 * k))
+                    for k in range(2))
+    seen.one_view_sees, unseen.one_view_sees = True, False
+    tracker.tracks = [seen, unseen]
+    alive = []
+    for _ in range(10):
+        for track in tracker.tracks:
+            track.score = 0.0                     # below the kill threshold: unobserved
+        tracker._manage_tracks()
+        alive.append(sorted(t.track_id for t in tracker.tracks))
+    assert alive[2] == [0, 1] and alive[3] == [0]     # unseen: ends after frames_kept
+    assert alive[7] == [0] and alive[8] == []         # one view: after frames_kept_one_view
