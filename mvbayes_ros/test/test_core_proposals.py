@@ -105,3 +105,14 @@ def test_the_tracker_refinds_a_lost_foot_with_proposals_only():
         truth = scene.frame(len(scene) - 1).joints[0][ANKLE]
         errors[fraction] = np.linalg.norm(estimate.joints[ANKLE] - truth)
     assert errors[0.2] < 0.05 < errors[0.0], errors
+
+
+def test_the_proposal_settings_are_validated():
+    import pytest
+    from mvbayes_ros.core.tracker import TrackerConfig
+    for bad in ({'proposal_fraction': 1.5}, {'proposal_fraction': -0.1},
+                {'proposal_radius': -1.0}, {'proposal_min_pairs': 0},
+                {'frames_kept_one_view': -1}):
+        with pytest.raises(ValueError):
+            TrackerConfig(**bad)
+    TrackerConfig(proposal_fraction=0.0, frames_kept_one_view=0)     # off: the paper's filter
