@@ -70,6 +70,7 @@ mvbayes_tracker:
       min_joints: 5
       pose_distance_threshold: 0.3
       reseed_margin: 1.0
+      reacquire_ray_distance: 0.08
       trigger_threshold: 2.0
       kill_threshold: 0.5
       frames_kept: 10

@@ -200,3 +200,27 @@ def test_a_track_one_view_sees_is_kept_longer_than_an_unseen_one():
         alive.append(sorted(t.track_id for t in tracker.tracks))
     assert alive[2] == [0, 1] and alive[3] == [0]     # unseen: ends after frames_kept
     assert alive[7] == [0] and alive[8] == []         # one view: after frames_kept_one_view
+
+
+def test_a_coasting_track_is_refound_along_its_line_of_sight_only():
+    from mvbayes_ros.core.initialisation import PoseCandidate
+    from mvbayes_ros.core.tracker import _Track
+    rig, scene = _scene(num_people=1, frames=1)
+    tracker = build_tracker(rig, {**FAST, 'reacquire_ray_distance': 0.08})
+    pose = scene.frame(0).joints[0]
+    track = _Track(7, torch.zeros((1, 14, 3)), None, mean=pose.copy(),
+                   seen_twice=np.zeros(14, bool), best_view=2)
+    tracker.tracks = [track]
+    eye = rig.cameras[2].center
+    ray = (pose - eye) / np.linalg.norm(pose - eye, axis=1, keepdims=True)
+
+    def candidate(shift):
+        return PoseCandidate(pose + shift, np.ones(14, bool), 5.0)
+
+    along = 0.6 * ray.mean(0) / np.linalg.norm(ray.mean(0))    # 0.6 m deeper: same ray
+    side = np.cross(along, [0.0, 0.0, 1.0])
+    side = 0.3 * side / np.linalg.norm(side)
+    assert tracker._coasting_track(candidate(along)) is track
+    assert tracker._coasting_track(candidate(side)) is None     # 0.3 m off the ray
+    track.seen_twice[:] = True                                  # two views see it: not coasting
+    assert tracker._coasting_track(candidate(along)) is None

@@ -27,6 +27,8 @@ from .skeleton import JOINT_INDEX, NUM_JOINTS
 
 MAX_BODY_STEP = 0.2
 """Metres a torso moves at most in one frame (5 m/s at 25 Hz); longer is a jump."""
+MAX_REACQUIRE_DISTANCE = 1.5
+"""Metres a track drifts in depth at most in a one-view spell and is still re-found."""
 TORSO = [JOINT_INDEX[name] for name in ('left_hip', 'right_hip', 'left_shoulder',
                                         'right_shoulder', 'neck')]
 
@@ -100,6 +102,11 @@ class TrackerConfig:
     """A candidate closer than this (mean joint distance, m) to a track is not a new person."""
     reseed_margin: float = 1.0
     """A candidate near a track restarts that track (same ID) when it scores this much more."""
+    reacquire_ray_distance: float = 0.08
+    """A candidate near no track restarts (same ID) a track that no two views see when its
+    torso is within this (m) of the line of sight from the view that still sees the track
+    (0: off). Such a track drifts in depth only, and the person coming out of the spell is
+    otherwise a new track."""
     trigger_threshold: float = 2.0
     """Minimum track score (log10 of Eq. 7 over the no-support floor) to start a track."""
     kill_threshold: float = 0.5
@@ -139,7 +146,8 @@ class TrackerConfig:
             if not getattr(self, name) > 0:
                 raise ValueError(f'TrackerConfig.{name} must be > 0')
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
-                     'track_velocity', 'proposal_radius', 'frames_kept_one_view'):
+                     'track_velocity', 'proposal_radius', 'frames_kept_one_view',
+                     'reacquire_ray_distance'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if not 0.0 <= self.proposal_fraction <= 1.0:
@@ -196,6 +204,7 @@ class _Track:
     seen_twice: np.ndarray = field(default=None)  # (J,) bool: two views saw the joint
     one_view_sees: bool = False   # the best view sees min_joints joints
     frames_unseen: int = 0        # consecutive frames no view saw the body
+    best_view: int = 0            # the camera that sees the torso best
 
 
 class Tracker:
@@ -482,6 +491,7 @@ class Tracker:
         # Two views see a joint where the second best has a detection's confidence there.
         seen_twice = (best[-1] >= self.config.seen_confidence).cpu().numpy()
         seen_once = (best[0] >= self.config.seen_confidence).cpu().numpy()
+        torso_view = conf[:, :, TORSO].sum(-1).argmax(0).cpu().numpy()      # (T,)
         for i, track in enumerate(self.tracks):
             new_mean = mean[i].cpu().numpy()
             track.velocity = self._body_velocity(track, new_mean, seen_twice[i])
@@ -489,6 +499,7 @@ class Tracker:
             track.spread = spread[i].cpu().numpy()
             track.confidence = best_conf[i].cpu().numpy()
             track.seen_twice = seen_twice[i]
+            track.best_view = int(torso_view[i])
             track.one_view_sees = bool(seen_once[i].sum() >= self.config.min_joints)
             track.score = float(score[i])
 
@@ -569,7 +580,8 @@ class Tracker:
             for candidate in candidates:
                 near = self._nearest_track(candidate)
                 if near is None:
-                    track = self._start_track(obs, candidate)
+                    track = self._start_track(obs, candidate,
+                                              reuse=self._coasting_track(candidate))
                     break
                 if candidate.score > near.score + cfg.reseed_margin:
                     # The filter has drifted off a person whose peaks are still here: restart
@@ -596,6 +608,33 @@ class Tracker:
         best, best_distance = None, self.config.pose_distance_threshold
         for track in self.tracks:
             distance = _mean_joint_distance(candidate.joints, track.mean, candidate.visible)
+            if distance < best_distance:
+                best, best_distance = track, distance
+        return best
+
+    def _coasting_track(self, candidate) -> Optional[_Track]:
+        """Return the track a candidate near no track re-finds after a one-view spell, if any.
+
+        A track that no two views see drifts in depth only: along the line of sight of the
+        view that still sees it. A candidate whose torso lies within reacquire_ray_distance
+        of that line (and within MAX_REACQUIRE_DISTANCE) is that person coming back.
+        """
+        limit = self.config.reacquire_ray_distance
+        torso = [j for j in TORSO if candidate.visible[j]]
+        if limit <= 0 or not torso:
+            return None
+        centre = candidate.joints[torso].mean(0)
+        best, best_distance = None, limit
+        for track in self.tracks:
+            if track.seen_twice is None or track.seen_twice[TORSO].any():
+                continue
+            mine = track.mean[torso].mean(0)
+            if np.linalg.norm(mine - centre) > MAX_REACQUIRE_DISTANCE:
+                continue
+            eye = self.rig.cameras[track.best_view].center
+            ray = (mine - eye) / max(np.linalg.norm(mine - eye), 1e-9)
+            off = centre - eye
+            distance = float(np.linalg.norm(off - (off @ ray) * ray))
             if distance < best_distance:
                 best, best_distance = track, distance
         return best

@@ -123,6 +123,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'min_joints': (1, 14),
     'pose_distance_threshold': (0.0, 5.0),
     'reseed_margin': (0.0, 100.0),
+    'reacquire_ray_distance': (0.0, 5.0),
     'trigger_threshold': (-100.0, 100.0),
     'kill_threshold': (-100.0, 100.0),
     'frames_kept': (1, 100000),
