@@ -111,3 +111,18 @@ def test_lookups_outside_the_image_are_zero():
     assert torch.all(obs.joint_confidence(far) == 0)
     nan = torch.full((2, 1, NUM_JOINTS, 2), float('nan'))
     assert torch.all(obs.joint_confidence(nan) == 0)
+
+
+def test_best_two_views_skip_absent_cameras():
+    rig = make_ring_rig(4)
+    values = torch.tensor([[0.9, 0.1], [0.8, 0.7], [0.2, 0.3], [0.5, 0.6]])   # (C, 2)
+    obs = FrameObservation(_frame(rig, present=[True, False, True, True]),
+                           TorchRig(rig, 'cpu'), 'cpu')
+    assert torch.allclose(obs.best_two_views(values), torch.tensor([[0.9, 0.6], [0.5, 0.3]]))
+    single = FrameObservation(_frame(rig, present=[False, True, False, False]),
+                              TorchRig(rig, 'cpu'), 'cpu')
+    assert torch.allclose(single.best_two_views(values), torch.tensor([[0.8, 0.7]]))
+    frame = _frame(rig)
+    frame.present[:] = False
+    none = FrameObservation(frame, TorchRig(rig, 'cpu'), 'cpu')
+    assert torch.equal(none.best_two_views(values), torch.zeros((1, 2)))

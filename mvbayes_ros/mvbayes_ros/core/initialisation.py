@@ -210,9 +210,7 @@ class PoseInitialiser:
         ua = uv_a[:, :, None].expand(-1, na, nb, 2).reshape(obs.num_cameras, -1, 1, 2)
         ub = uv_b[:, None, :].expand(-1, na, nb, 2).reshape(obs.num_cameras, -1, 1, 2)
         integral = obs.paf_integral(ua, ub, limbs=[limb])[..., 0]   # (C, na*nb)
-        integral = integral * obs.present_t[:, None]
-        k = min(2, int(obs.present.sum()))
-        best = integral.topk(k, dim=0).values.mean(0) if k > 0 else integral[0] * 0
+        best = obs.best_two_views(integral).mean(0)
         return best.reshape(na, nb).cpu().numpy()
 
     def score(self, obs: FrameObservation, assembled):

@@ -224,6 +224,17 @@ class FrameObservation:
         summed = summed - same * squared[self.groups[:, 0]]  # singleton groups count once
         return 0.5 * torch.log(summed + self.eps).sum(-1)
 
+    def best_two_views(self, values: torch.Tensor) -> torch.Tensor:
+        """Return the two highest per-camera values (C, ...) of the present cameras, best first.
+
+        Shape (2, ...); (1, ...) with one camera present, and zeros when none is.
+        """
+        k = min(2, int(self.present.sum()))
+        if k == 0:
+            return torch.zeros_like(values[:1])
+        masked = values * self.present_t.reshape((-1,) + (1,) * (values.dim() - 1))
+        return masked.topk(k, dim=0).values
+
     def all_camera_log_scores(self, phi: torch.Tensor) -> torch.Tensor:
         """Eq. 7 with v = all present cameras: phi (C, N, L) -> (N,)."""
         squared = phi.square() * self.present_t[:, None, None]

@@ -453,9 +453,8 @@ class Tracker:
 
     def _seen_twice(self, obs: FrameObservation, joints):
         """(T, J) bool: joints (T, J, 3) where two views have seen_confidence or more."""
-        conf = obs.points_joint_confidence(joints) * obs.present_t[:, None, None]  # (C, T, J)
-        k = min(2, int(obs.present.sum()))
-        return conf.topk(k, dim=0).values[-1] >= self.config.seen_confidence
+        best = obs.best_two_views(obs.points_joint_confidence(joints))      # (<= 2, T, J)
+        return best[-1] >= self.config.seen_confidence
 
     # ---------------------------------------------------------------- estimates
     def _estimate(self, obs: FrameObservation):
@@ -484,14 +483,13 @@ class Tracker:
         spread = ((samples - mean[:, None]).square().sum(-1) * weights).sum(1).sqrt()
         phi, conf = obs.points_limb_scores(mean, with_confidence=True)  # (C, T, L), (C, T, J)
         score = (obs.all_camera_log_scores(phi) - obs.log_score_floor()) / math.log(10.0)
-        conf = conf * obs.present_t[:, None, None]
-        k = min(2, int(obs.present.sum()))
-        best = conf.topk(k, dim=0).values
+        best = obs.best_two_views(conf)                              # (<= 2, T, J)
         best_conf = best.mean(0)
         # Two views see a joint where the second best has a detection's confidence there.
         seen_twice = (best[-1] >= self.config.seen_confidence).cpu().numpy()
         seen_once = (best[0] >= self.config.seen_confidence).cpu().numpy()
-        torso_view = conf[:, :, TORSO].sum(-1).argmax(0).cpu().numpy()      # (T,)
+        torso_view = (conf[:, :, TORSO].sum(-1) * obs.present_t[:, None]).argmax(0)
+        torso_view = torso_view.cpu().numpy()                        # (T,)
         for i, track in enumerate(self.tracks):
             new_mean = mean[i].cpu().numpy()
             track.velocity = self._body_velocity(track, new_mean, seen_twice[i])
