@@ -57,6 +57,7 @@ mvbayes_tracker:
       refine_prior_std: 0.2
       exclusion_radius: 0.25
       limb_length_tolerance: 0.02
+      own_limb_margin: 0.03
       proposal_fraction: 0.2
       proposal_radius: 0.5
       proposal_min_pairs: 2

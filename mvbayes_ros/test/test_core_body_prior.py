@@ -1,6 +1,6 @@
 """The refinement priors: limb lengths in range, and people's joints kept apart."""
-from mvbayes_ros.core.body_prior import exclusion_log_prior, LimbLengthPrior
-from mvbayes_ros.core.skeleton import JOINT_INDEX, NUM_JOINTS
+from mvbayes_ros.core.body_prior import exclusion_log_prior, LimbLengthPrior, OwnLimbLengths
+from mvbayes_ros.core.skeleton import JOINT_INDEX, LIMB_LENGTH_RANGE, LIMB_NAMES, NUM_JOINTS
 import numpy as np
 import pytest
 import torch
@@ -62,3 +62,38 @@ def test_exclusion_keeps_a_joint_off_another_persons_same_joint():
 def test_tolerance_must_be_positive():
     with pytest.raises(ValueError):
         LimbLengthPrior(0.0)
+
+
+FOREARM = LIMB_NAMES.index('left_elbow-left_wrist')
+
+
+def test_own_limb_lengths_are_learnt_from_seen_limbs_only():
+    limbs = OwnLimbLengths(min_frames=3)
+    seen = np.ones(NUM_JOINTS, bool)
+    seen[JOINT_INDEX['right_wrist']] = False
+    assert limbs.bounds(0.03) == pytest.approx(np.array(LIMB_LENGTH_RANGE))
+    for _ in range(3):
+        limbs.update(POSE, seen)
+    bounds = limbs.bounds(0.03)
+    assert bounds[FOREARM] == pytest.approx([0.22, 0.28], abs=1e-3)      # 0.25 m +- 3 cm
+    # A limb with an unseen end keeps the anatomical range.
+    right_forearm = LIMB_NAMES.index('right_elbow-right_wrist')
+    assert bounds[right_forearm] == pytest.approx(LIMB_LENGTH_RANGE[right_forearm])
+    # A wrong joint (10 cm further than the learnt length) does not teach a wrong length.
+    wrong = POSE.copy()
+    wrong[WRIST, 2] -= 0.15
+    limbs.update(wrong, seen)
+    assert limbs.bounds(0.03)[FOREARM] == pytest.approx([0.22, 0.28], abs=1e-3)
+
+
+def test_own_bounds_hold_a_joint_at_its_limb_length():
+    prior = LimbLengthPrior(0.02)
+    limbs = OwnLimbLengths(min_frames=1)
+    limbs.update(POSE, np.ones(NUM_JOINTS, bool))
+    bounds = torch.as_tensor(limbs.bounds(0.03))
+    # Shortening the forearm 0.25 -> 0.17 m is within the range, but not within its own.
+    moves = _offsets([[0, 0, 0], [0, 0, 0.08]])
+    ranged = prior.log_prior(torch.as_tensor(POSE)[None], moves)[0, WRIST]
+    own = prior.log_prior(torch.as_tensor(POSE)[None], moves, bounds)[0, WRIST]
+    assert ranged[1] == 0.0
+    assert own[0] == 0.0 and own[1] == pytest.approx(-0.5 * (0.05 / 0.02) ** 2, rel=0.05)

@@ -148,6 +148,8 @@ def test_missing_cameras_still_track():
 def test_configuration_is_validated():
     with pytest.raises(ValueError, match='num_samples'):
         TrackerConfig(num_samples=0)
+    with pytest.raises(ValueError, match='own_limb_margin'):
+        TrackerConfig(own_limb_margin=-0.1)
     rig = make_ring_rig(2)
     with pytest.raises(ValueError, match='unknown tracker parameters'):
         build_tracker(rig, {'num_sample': 10})

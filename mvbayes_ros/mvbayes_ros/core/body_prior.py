@@ -27,9 +27,13 @@ class LimbLengthPrior:
         bounds = np.array(LIMB_LENGTH_RANGE, np.float32)
         self.low = torch.as_tensor(bounds[:, 0], device=self.device)[:, None, None]
         self.high = torch.as_tensor(bounds[:, 1], device=self.device)[:, None, None]
+        self.range = torch.as_tensor(bounds, device=self.device)              # (L, 2)
 
-    def log_prior(self, samples: torch.Tensor, offsets: torch.Tensor) -> torch.Tensor:
+    def log_prior(self, samples: torch.Tensor, offsets: torch.Tensor,
+                  bounds: torch.Tensor = None) -> torch.Tensor:
         """Return the log prior (S, J, M) of each move: samples (S, J, 3), offsets (M, J, 3).
+
+        `bounds` (L, 2) replaces the anatomical ranges with a body's own (min, max) lengths.
 
         Per limb (a, b), moving a by o gives |d + o|^2 = |d|^2 + 2 o.d + |o|^2 with d = a - b
         (moving b by o: o -> -o), measured to the other end's current position: one batched
@@ -43,12 +47,57 @@ class LimbLengthPrior:
         squared = torch.baddbmm(d.square().sum(-1, keepdim=True), d, moves, alpha=2.0)
         squared += moves.square().sum(1, keepdim=True)
         length = squared.clamp_min_(0.0).sqrt_()                             # (L, S, 2M)
-        excess = (length - self.high).clamp_min_(0.0) + (self.low - length).clamp_min_(0.0)
+        low, high = (self.low, self.high) if bounds is None else \
+            (bounds[:, 0, None, None], bounds[:, 1, None, None])
+        excess = (length - high).clamp_min_(0.0) + (low - length).clamp_min_(0.0)
         penalty = excess.div_(self.tolerance).square_().mul_(-0.5)
         out = torch.zeros((NUM_JOINTS, samples.shape[0], m), device=samples.device)
         out.index_add_(0, a, penalty[..., :m])
         out.index_add_(0, b, penalty[..., m:])
         return out.permute(1, 0, 2)                                          # (S, J, M)
+
+
+class OwnLimbLengths:
+    """A track's own limb lengths, learnt from the frames in which two views saw both ends.
+
+    A person's limbs keep their length, and a track knows it after a few well-seen frames.
+    Refinement then holds a joint that one view sees at that length from its neighbour,
+    which fixes its depth along the line of sight (up to a front-back mirror the motion
+    model settles), where the anatomical range alone leaves it free by 10-30 cm.
+    """
+
+    def __init__(self, min_frames: int = 3, outlier: float = 0.1):
+        self.min_frames = min_frames
+        self.outlier = outlier
+        self.total = np.zeros(len(LIMBS))
+        self.count = np.zeros(len(LIMBS), int)
+
+    def update(self, joints: np.ndarray, seen: np.ndarray):
+        """Add the lengths of a pose's (J, 3) limbs whose ends are both `seen` (J,) bool."""
+        ends = np.array(LIMBS)
+        length = np.linalg.norm(joints[ends[:, 0]] - joints[ends[:, 1]], axis=-1)
+        bounds = np.array(LIMB_LENGTH_RANGE)
+        usable = seen[ends[:, 0]] & seen[ends[:, 1]] & \
+            (length >= bounds[:, 0]) & (length <= bounds[:, 1])
+        known = self.count >= self.min_frames
+        # A wrong joint (a neighbour's, a false peak) must not teach a wrong length.
+        usable &= ~known | (np.abs(length - self.mean()) <= self.outlier)
+        self.total[usable] += length[usable]
+        self.count[usable] += 1
+
+    def mean(self) -> np.ndarray:
+        """(L,) mean lengths; NaN where fewer than one frame counted."""
+        with np.errstate(invalid='ignore', divide='ignore'):
+            return self.total / self.count
+
+    def bounds(self, margin: float) -> np.ndarray:
+        """(L, 2) (min, max) lengths: own length +- margin where known, else the range."""
+        bounds = np.array(LIMB_LENGTH_RANGE, np.float32)
+        known = self.count >= self.min_frames
+        mean = self.mean()
+        bounds[known, 0] = np.maximum(bounds[known, 0], mean[known] - margin)
+        bounds[known, 1] = np.minimum(bounds[known, 1], mean[known] + margin)
+        return bounds
 
 
 def exclusion_log_prior(samples: torch.Tensor, offsets: torch.Tensor, others: torch.Tensor,

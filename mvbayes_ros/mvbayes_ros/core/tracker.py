@@ -15,7 +15,7 @@ from typing import List, Optional, Tuple
 import numpy as np
 import torch
 
-from .body_prior import exclusion_log_prior, LimbLengthPrior
+from .body_prior import exclusion_log_prior, LimbLengthPrior, OwnLimbLengths
 from .cameras import CameraRig
 from .fields import FrameFields
 from .initialisation import find_peaks, PoseInitialiser
@@ -70,6 +70,10 @@ class TrackerConfig:
     """Std in metres of a soft penalty on refinement candidates whose limbs leave
     skeleton.LIMB_LENGTH_RANGE (0: none, the paper's search); keeps weakly seen joints on
     their body."""
+    own_limb_margin: float = 0.03
+    """Refinement holds each limb of a track within this (m) of the track's own length,
+    learnt from frames in which two views saw both ends (0: the anatomical range only).
+    Where one view sees a joint this fixes its depth along the line of sight."""
     proposal_fraction: float = 0.2
     """Fraction of every track's samples whose joints are put at the nearest 3D point
     triangulated from the detections (0: off, the paper's filter): re-finds joints the local
@@ -147,7 +151,7 @@ class TrackerConfig:
                 raise ValueError(f'TrackerConfig.{name} must be > 0')
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
                      'track_velocity', 'proposal_radius', 'frames_kept_one_view',
-                     'reacquire_ray_distance'):
+                     'reacquire_ray_distance', 'own_limb_margin'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if not 0.0 <= self.proposal_fraction <= 1.0:
@@ -205,6 +209,7 @@ class _Track:
     one_view_sees: bool = False   # the best view sees min_joints joints
     frames_unseen: int = 0        # consecutive frames no view saw the body
     best_view: int = 0            # the camera that sees the torso best
+    limbs: OwnLimbLengths = field(default_factory=OwnLimbLengths)
 
 
 class Tracker:
@@ -262,7 +267,7 @@ class Tracker:
             samples, state, group_of_sample = self._resample(obs, samples, state)
             timer.lap('resample')
             if cfg.refinement:
-                samples = self._refine(obs, samples, group_of_sample)
+                samples = self._refine(obs, samples, group_of_sample, self._limb_bounds())
             timer.lap('refine')
             if cfg.proposal_fraction > 0:
                 samples = self._propose(obs, samples)
@@ -315,14 +320,23 @@ class Tracker:
         index = index + offset
         return samples[index], (None if state is None else state[index]), group_of_sample
 
-    def _refine(self, obs: FrameObservation, samples, group_of_sample):
+    def _limb_bounds(self):
+        """(T, L, 2) limb length bounds per track for refinement, or None (ranges)."""
+        margin = self.config.own_limb_margin
+        if self.limb_prior is None or margin <= 0:
+            return None
+        bounds = np.stack([track.limbs.bounds(margin) for track in self.tracks])
+        return torch.as_tensor(bounds, device=self.device)
+
+    def _refine(self, obs: FrameObservation, samples, group_of_sample, limb_bounds=None):
         """Joint refinement by random search (Sec. 3.2).
 
         Every joint of every sample tries M Gaussian offsets (std joint_std) and keeps the one
         with the highest product of (confidence + eps) over the sample's camera pair, or stays
         where it is. The offsets are common random numbers: one set per joint and frame, shared
         by all samples, which makes every candidate's projection an addition of two
-        precomputed projections instead of a full camera transform.
+        precomputed projections instead of a full camera transform. `limb_bounds` (T, L, 2)
+        gives track k // num_samples's own limb lengths to the limb prior.
         """
         cfg = self.config
         s = samples.shape[0]
@@ -347,7 +361,8 @@ class Tracker:
         def chunk_best(k):
             score = self._pair_log_confidence(obs, samples[k:k + n], offsets, pairs[k:k + n])
             if self.limb_prior is not None:
-                score = score + self.limb_prior.log_prior(samples[k:k + n], offsets)
+                bounds = None if limb_bounds is None else limb_bounds[k // n]
+                score = score + self.limb_prior.log_prior(samples[k:k + n], offsets, bounds)
             if centres is not None:
                 others = torch.cat([centres[:k // n], centres[k // n + 1:]])
                 score = score + exclusion_log_prior(samples[k:k + n], offsets, others,
@@ -497,6 +512,7 @@ class Tracker:
             track.spread = spread[i].cpu().numpy()
             track.confidence = best_conf[i].cpu().numpy()
             track.seen_twice = seen_twice[i]
+            track.limbs.update(new_mean, seen_twice[i])
             track.best_view = int(torso_view[i])
             track.one_view_sees = bool(seen_once[i].sum() >= self.config.min_joints)
             track.score = float(score[i])

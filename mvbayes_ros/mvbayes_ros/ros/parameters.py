@@ -111,6 +111,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'refine_prior_std': (0.0, 10.0),
     'exclusion_radius': (0.0, 2.0),
     'limb_length_tolerance': (0.0, 1.0),
+    'own_limb_margin': (0.0, 1.0),
     'track_velocity': (0.0, 2.0),
     'proposal_fraction': (0.0, 1.0),
     'proposal_radius': (0.0, 5.0),
