@@ -59,11 +59,20 @@ def make_scene(num_people: int = 6, num_cameras: int = 4, num_frames: int = 300,
     scene = SyntheticScene(rig, config, seed=seed)
     rng = np.random.default_rng([seed, 0x41DE])
     for person, (enter, leave) in enumerate(scene.presence):
+        starts = []
         for _ in range(hide_events):
             if leave - enter <= hide_frames + 10:
                 break
-            # Not in the first frames of a stay, so that the person has been found first.
+            # Not in the first frames of a stay, so that the person has been found first;
+            # and not overlapping another spell, whose view would then be lost too.
             start = int(rng.integers(enter + 10, leave - hide_frames + 1))
+            for _ in range(20):
+                if all(abs(start - other) >= hide_frames for other in starts):
+                    break
+                start = int(rng.integers(enter + 10, leave - hide_frames + 1))
+            else:
+                continue
+            starts.append(start)
             seeing = int(rng.integers(num_cameras))
             scene.hide(person, [c for c in range(num_cameras) if c != seeing],
                        range(start, start + hide_frames))
