@@ -61,6 +61,7 @@ mvbayes_tracker:
       proposal_fraction: 0.2
       proposal_radius: 0.5
       proposal_min_pairs: 2
+      ray_proposal_radius: 0.3
       tracking: true
       peak_threshold: 0.3
       epipolar_threshold_px: 15.0

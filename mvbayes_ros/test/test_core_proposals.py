@@ -112,7 +112,69 @@ def test_the_proposal_settings_are_validated():
     from mvbayes_ros.core.tracker import TrackerConfig
     for bad in ({'proposal_fraction': 1.5}, {'proposal_fraction': -0.1},
                 {'proposal_radius': -1.0}, {'proposal_min_pairs': 0},
-                {'frames_kept_one_view': -1}):
+                {'frames_kept_one_view': -1}, {'ray_proposal_radius': -0.1}):
         with pytest.raises(ValueError):
             TrackerConfig(**bad)
     TrackerConfig(proposal_fraction=0.0, frames_kept_one_view=0)     # off: the paper's filter
+
+
+def test_a_peaks_line_of_sight_passes_through_the_point_it_sees():
+    from mvbayes_ros.core.proposals import peak_rays
+    rig = make_ring_rig(3)
+    point = np.array([0.2, -0.3, 1.1])
+    uv, _ = rig.project(point[None])                                 # (C, 1, 2)
+    peaks = np.array([[c, ANKLE, uv[c, 0, 0], uv[c, 0, 1], 1.0] for c in range(3)])
+    origins, directions = peak_rays(rig, peaks)
+    offset = point - origins
+    off_ray = offset - (offset * directions).sum(1, keepdims=True) * directions
+    assert np.abs(np.linalg.norm(directions, axis=1) - 1.0).max() < 1e-9
+    assert np.linalg.norm(off_ray, axis=1).max() < 1e-6
+
+
+def test_a_ray_goes_to_the_nearest_track_and_its_point_lies_on_the_ray():
+    from mvbayes_ros.core.proposals import assign_rays
+    centres = np.stack([_standing(0.0), _standing(1.0)])
+    # Rays along +y at ankle height: one 0.1 m from track 0's ankle, one 0.4 m from both.
+    origins = np.array([[0.1, -3.0, 0.1], [0.5, -3.0, 0.1]])
+    directions = np.array([[0.0, 1.0, 0.0], [0.0, 1.0, 0.0]])
+    joints = np.array([ANKLE, ANKLE])
+    targets, found = assign_rays(centres, joints, origins, directions, radius=0.3)
+    assert found[0, ANKLE] and not found[1, ANKLE] and found.sum() == 1
+    assert np.allclose(targets[0, ANKLE], [0.1, 0.0, 0.1])         # closest point on the ray
+    _, found = assign_rays(centres, joints, origins, directions, radius=0.3,
+                           allowed=np.zeros((2, 2), bool))
+    assert not found.any()
+
+
+def test_rays_keep_a_track_on_the_one_view_that_sees_a_walker():
+    rig = make_ring_rig(4)
+    scene = SyntheticScene(rig, SceneConfig(num_people=1, num_frames=30), seed=3)
+    scene.hide(0, [1, 2, 3], range(8, 30))
+    fast = {'num_samples': 100, 'refine_samples': 20, 'motion_model': 'zero_velocity',
+            'pose_generator': 'gaussian', 'subtractor': 'analytic', 'track_velocity': 0.0}
+    across = {}
+    for radius in (0.0, 0.3):
+        tracker = build_tracker(rig, {**fast, 'ray_proposal_radius': radius})
+        errors = []
+        for t in range(len(scene)):
+            frame = scene.frame(t)
+            if t == 8:
+                # The spell starts with the body 0.25 m off camera 0's line of sight, beyond
+                # the local search (as after a bad frame in a crowd).
+                samples = tracker.tracks[0].samples
+                sight = samples.mean((0, 1)).numpy() - rig.cameras[0].center
+                side = np.cross(sight, [0.0, 0.0, 1.0])
+                samples += torch.as_tensor(0.25 * side / np.linalg.norm(side),
+                                           dtype=samples.dtype)
+            estimates = tracker.step(frame.fields)
+            if t >= 20 and not estimates:
+                errors.append(np.inf)                # the track ended: the walker is lost
+            elif t >= 20:
+                truth = frame.joints[0]
+                ray = truth - rig.cameras[0].center
+                ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+                error = estimates[0].joints - truth
+                error -= (error * ray).sum(1, keepdims=True) * ray
+                errors.append(np.linalg.norm(error, axis=1).mean())
+        across[radius] = np.mean(errors)
+    assert across[0.3] < 0.05 and across[0.3] < 0.5 * across[0.0], across

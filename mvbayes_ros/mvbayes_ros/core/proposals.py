@@ -10,6 +10,12 @@ whose joint is nearest (within a gate), and a fraction of that track's samples t
 point (plus refinement noise) for that joint. The weights decide: the output's per-joint
 weights and the next frame's resampling keep those samples only where all views support
 them better than the filter's own.
+
+Where fewer than three views see a joint nothing triangulates, and in a one-view spell the
+whole body drifts off the one view's peaks, beyond the search's reach. Rays do the same job
+there: a peak's line of sight goes to the track whose joint is nearest to it, and the
+proposal is the point on the ray closest to that joint (the depth stays the filter's; the
+track's own limb lengths in refinement settle it).
 """
 import numpy as np
 import torch
@@ -72,3 +78,87 @@ def insert_proposals(samples: torch.Tensor, targets: torch.Tensor, found: torch.
     keep = out[:, chosen]
     out[:, chosen] = torch.where(found[:, None, :, None], proposal, keep)
     return out
+
+
+def peak_rays(rig, peaks: np.ndarray):
+    """Lines of sight of peaks (K, >= 4) [camera, joint, u, v, ...] -> origins, directions.
+
+    Both (K, 3), in world coordinates; directions have unit length. Lens distortion is
+    removed first.
+    """
+    origins = np.zeros((len(peaks), 3))
+    directions = np.zeros((len(peaks), 3))
+    cameras = peaks[:, 0].astype(int)
+    for c in np.unique(cameras):
+        rows = cameras == c
+        cam = rig.cameras[c]
+        uv = rig.undistort_pixels(int(c), peaks[rows, 2:4])
+        rays = np.hstack([uv, np.ones((len(uv), 1))]) @ np.linalg.inv(cam.K).T @ cam.R
+        directions[rows] = rays / np.linalg.norm(rays, axis=1, keepdims=True)
+        origins[rows] = cam.center
+    return origins, directions
+
+
+def assign_rays(centres: np.ndarray, joints: np.ndarray, origins: np.ndarray,
+                directions: np.ndarray, radius: float, allowed: np.ndarray = None,
+                limb_bounds: np.ndarray = None):
+    """Pick at most one line-of-sight point per track and joint.
+
+    centres (T, J, 3): the tracks' joints; joints (K,) the joint type of each ray, origins
+    and directions (K, 3) the rays. A ray may go to a track whose same joint is nearer to it
+    than `radius` (target: the ray's point nearest the joint), or whose parent joint it
+    passes within a limb's length of (target: the ray's point at that length from the
+    parent, the one nearer the joint; a leg that swung off moves as a rigid chain). Each ray
+    goes to the admissible track whose joint is nearest, and a track takes its nearest ray.
+    `allowed` (T, K) bool: rays a track may take (all by default; ownership is decided among
+    all tracks); `limb_bounds` (T, L, 2): each track's limb lengths (default: the ranges).
+    Returns (T, J, 3) targets and a (T, J) found mask.
+    """
+    t, j, _ = centres.shape
+    targets = np.zeros((t, j, 3), np.float32)
+    found = np.zeros((t, j), bool)
+    if t == 0 or len(joints) == 0:
+        return targets, found
+    if limb_bounds is None:
+        limb_bounds = np.broadcast_to(np.array(LIMB_LENGTH_RANGE), (t, len(LIMBS), 2))
+    for joint in np.unique(joints):
+        rows = np.flatnonzero(joints == joint)
+        o, d = origins[None, rows], directions[None, rows]                  # (1, K, 3)
+        closest = _closest_on_ray(centres[:, None, joint], o, d)             # (T, K, 3)
+        cost = np.linalg.norm(centres[:, None, joint] - closest, axis=-1)    # (T, K)
+        target = closest
+        admissible = cost < radius
+        parent = PARENT[joint]
+        if parent >= 0:
+            low, high = limb_bounds[:, PARENT_LIMB[joint]].T                  # (T,) each
+            length = 0.5 * (low + high)[:, None]                             # (T, 1)
+            anchor = centres[:, None, parent]                                # (T, 1, 3)
+            foot = _closest_on_ray(anchor, o, d)                             # (T, K, 3)
+            gap = np.linalg.norm(anchor - foot, axis=-1)                     # (T, K)
+            reach = (gap <= high[:, None]) & ~admissible
+            # The points at `length` from the parent along the ray, the nearer to the joint.
+            half = np.sqrt(np.maximum(length ** 2 - gap ** 2, 0.0))[..., None]
+            ahead, behind = foot + half * d, foot - half * d
+            pick = np.linalg.norm(ahead - centres[:, None, joint], axis=-1) <= \
+                np.linalg.norm(behind - centres[:, None, joint], axis=-1)
+            on_sphere = np.where(pick[..., None], ahead, behind)
+            target = np.where(reach[..., None], on_sphere, closest)
+            cost = np.where(reach, np.linalg.norm(on_sphere - centres[:, None, joint], axis=-1),
+                            cost)
+            admissible |= reach
+        cost[~admissible] = np.inf
+        owner = cost.argmin(0)
+        cost[owner[None, :] != np.arange(t)[:, None]] = np.inf
+        if allowed is not None:
+            cost[~allowed[:, rows]] = np.inf
+        best = cost.argmin(1)
+        ok = np.isfinite(cost[np.arange(t), best])
+        targets[ok, joint] = target[np.flatnonzero(ok), best[ok]]
+        found[ok, joint] = True
+    return targets, found
+
+
+def _closest_on_ray(points, origins, directions):
+    """Points (T, 1, 3) -> their nearest points (T, K, 3) on rays (1, K, 3), in front only."""
+    along = np.maximum(((points - origins) * directions).sum(-1), 0.0)
+    return origins + along[..., None] * directions

@@ -20,7 +20,7 @@ from .cameras import CameraRig
 from .fields import FrameFields
 from .initialisation import find_peaks, PoseInitialiser
 from .observation import FrameObservation, TorchRig
-from .proposals import assign_points, insert_proposals
+from .proposals import assign_points, assign_rays, insert_proposals, peak_rays
 from .resampling import split_evenly, stochastic_universal_sampling
 from .skeleton import JOINT_INDEX, NUM_JOINTS
 
@@ -85,6 +85,10 @@ class TrackerConfig:
     """Camera pairs that must triangulate a proposed point (three views give three; capped at
     the pairs present): one pair's point is too often a chance match along the epipolar line
     (false peaks, another person's joint), and in a crowd a wrong proposal steals joints."""
+    ray_proposal_radius: float = 0.3
+    """A joint that gets no triangulated proposal takes the nearest point on the line of
+    sight of a same-joint peak in any view whose ray passes closer than this (m) (0: off):
+    in a one-view spell the body otherwise drifts off the one view's peaks."""
     tracking: bool = True
     """Off: forget all tracks every frame, i.e. only pose initialisation (ablation)."""
     peak_threshold: float = 0.3
@@ -151,7 +155,7 @@ class TrackerConfig:
                 raise ValueError(f'TrackerConfig.{name} must be > 0')
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
                      'track_velocity', 'proposal_radius', 'frames_kept_one_view',
-                     'reacquire_ray_distance', 'own_limb_margin'):
+                     'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if not 0.0 <= self.proposal_fraction <= 1.0:
@@ -209,6 +213,7 @@ class _Track:
     one_view_sees: bool = False   # the best view sees min_joints joints
     frames_unseen: int = 0        # consecutive frames no view saw the body
     best_view: int = 0            # the camera that sees the torso best
+    seeing_views: np.ndarray = field(default=None)  # (C,) bool: views seeing min_joints joints
     limbs: OwnLimbLengths = field(default_factory=OwnLimbLengths)
 
 
@@ -320,13 +325,13 @@ class Tracker:
         index = index + offset
         return samples[index], (None if state is None else state[index]), group_of_sample
 
-    def _limb_bounds(self):
-        """(T, L, 2) limb length bounds per track for refinement, or None (ranges)."""
+    def _limb_bounds(self, numpy: bool = False):
+        """(T, L, 2) limb length bounds per track (own lengths where known), or None."""
         margin = self.config.own_limb_margin
-        if self.limb_prior is None or margin <= 0:
+        if margin <= 0 or (self.limb_prior is None and not numpy):
             return None
         bounds = np.stack([track.limbs.bounds(margin) for track in self.tracks])
-        return torch.as_tensor(bounds, device=self.device)
+        return bounds if numpy else torch.as_tensor(bounds, device=self.device)
 
     def _refine(self, obs: FrameObservation, samples, group_of_sample, limb_bounds=None):
         """Joint refinement by random search (Sec. 3.2).
@@ -455,8 +460,23 @@ class Tracker:
             counted = np.hstack([triangulated[:, :3], np.ones((len(triangulated), 1))])
             clusters = self.initialiser.cluster(counted)      # weight column: pair count
             points.append(clusters[clusters[:, 3] >= min_pairs])
-        targets, found = assign_points(centres.cpu().numpy(), points, cfg.proposal_radius)
+        centres = centres.cpu().numpy()
+        targets, found = assign_points(centres, points, cfg.proposal_radius)
         found &= wanted
+        if cfg.ray_proposal_radius > 0 and (wanted & ~found).any():
+            peaks = peaks[obs.present[peaks[:, 0].astype(int)]]
+            origins, directions = peak_rays(self.rig, peaks)
+            # A view's rays serve only the tracks that view sees: where no view sees a
+            # joint, one view's foreign or false peak would outweigh the filter's samples.
+            views = np.stack([tr.seeing_views if tr.seeing_views is not None
+                              else np.zeros(len(self.rig), bool) for tr in self.tracks])
+            on_ray, by_ray = assign_rays(centres, peaks[:, 1].astype(int), origins,
+                                         directions, cfg.ray_proposal_radius,
+                                         views[:, peaks[:, 0].astype(int)],
+                                         self._limb_bounds(numpy=True))
+            by_ray &= wanted & ~found
+            targets[by_ray] = on_ray[by_ray]
+            found |= by_ray
         if not found.any():
             return samples
         chosen = torch.randperm(n, generator=self.rng, device=self.device)[:chosen_count]
@@ -505,6 +525,8 @@ class Tracker:
         seen_once = (best[0] >= self.config.seen_confidence).cpu().numpy()
         torso_view = (conf[:, :, TORSO].sum(-1) * obs.present_t[:, None]).argmax(0)
         torso_view = torso_view.cpu().numpy()                        # (T,)
+        seeing_views = (conf >= self.config.seen_confidence).sum(-1) >= self.config.min_joints
+        seeing_views = (seeing_views & obs.present_t[:, None]).T.cpu().numpy()   # (T, C)
         for i, track in enumerate(self.tracks):
             new_mean = mean[i].cpu().numpy()
             track.velocity = self._body_velocity(track, new_mean, seen_twice[i])
@@ -514,6 +536,7 @@ class Tracker:
             track.seen_twice = seen_twice[i]
             track.limbs.update(new_mean, seen_twice[i])
             track.best_view = int(torso_view[i])
+            track.seeing_views = seeing_views[i]
             track.one_view_sees = bool(seen_once[i].sum() >= self.config.min_joints)
             track.score = float(score[i])
 
