@@ -62,6 +62,7 @@ mvbayes_tracker:
       proposal_radius: 0.5
       proposal_min_pairs: 2
       ray_proposal_radius: 0.3
+      claim_radius: 0.1
       tracking: true
       peak_threshold: 0.3
       epipolar_threshold_px: 15.0

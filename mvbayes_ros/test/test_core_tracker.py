@@ -150,6 +150,8 @@ def test_configuration_is_validated():
         TrackerConfig(num_samples=0)
     with pytest.raises(ValueError, match='own_limb_margin'):
         TrackerConfig(own_limb_margin=-0.1)
+    with pytest.raises(ValueError, match='claim_radius'):
+        TrackerConfig(claim_radius=-0.1)
     rig = make_ring_rig(2)
     with pytest.raises(ValueError, match='unknown tracker parameters'):
         build_tracker(rig, {'num_sample': 10})
@@ -226,3 +228,22 @@ def test_a_coasting_track_is_refound_along_its_line_of_sight_only():
     assert tracker._coasting_track(candidate(side)) is None     # 0.3 m off the ray
     track.seen_twice[:] = True                                  # two views see it: not coasting
     assert tracker._coasting_track(candidate(along)) is None
+
+
+def test_a_ghost_on_a_persons_line_of_sight_cannot_claim_their_peaks():
+    rig, scene = _scene(num_people=1, frames=1, cameras=4)
+    frame = scene.frame(0)
+    tracker = build_tracker(rig, FAST)
+    obs = FrameObservation(frame.fields, tracker.torch_rig, tracker.device, eps=0.1)
+    person = torch.as_tensor(frame.joints[0], dtype=torch.float32)
+    # A ghost 0.8 m further along camera 0's line of sight: the same pixels in camera 0.
+    eye = torch.as_tensor(rig.cameras[0].center, dtype=torch.float32)
+    ghost = eye + (person - eye) * (1.0 + 0.8 / (person - eye).norm(dim=-1, keepdim=True))
+    mean = torch.stack([person, ghost])
+    phi, conf = obs.points_limb_scores(mean, with_confidence=True)
+    score = obs.all_camera_log_scores(phi)
+    assert score[0] > score[1]
+    claimed = tracker._claimed_limbs(obs, mean, conf, score)             # (C, T, L)
+    assert claimed[0, 1].all()                 # camera 0: the person's peaks are theirs
+    assert not claimed[1:, 1].any()            # elsewhere the ghost projects elsewhere
+    assert not claimed[:, 0].any()             # nobody claims the person's own peaks

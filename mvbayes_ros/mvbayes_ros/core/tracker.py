@@ -89,6 +89,11 @@ class TrackerConfig:
     """A joint that gets no triangulated proposal takes the nearest point on the line of
     sight of a same-joint peak in any view whose ray passes closer than this (m) (0: off):
     in a one-view spell the body otherwise drifts off the one view's peaks."""
+    claim_radius: float = 0.1
+    """A track's joint counts for its score (the kill test) in a view only where no track
+    that scores higher has its same joint within this (m, at the joint's depth) in that
+    view (0: off). Where rays of different people's parts meet, a 'ghost' pose borrows
+    their peaks in two views and lives on; the people's own tracks claim those peaks."""
     tracking: bool = True
     """Off: forget all tracks every frame, i.e. only pose initialisation (ablation)."""
     peak_threshold: float = 0.3
@@ -155,7 +160,8 @@ class TrackerConfig:
                 raise ValueError(f'TrackerConfig.{name} must be > 0')
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
                      'track_velocity', 'proposal_radius', 'frames_kept_one_view',
-                     'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius'):
+                     'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius',
+                     'claim_radius'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if not 0.0 <= self.proposal_fraction <= 1.0:
@@ -213,6 +219,7 @@ class _Track:
     one_view_sees: bool = False   # the best view sees min_joints joints
     frames_unseen: int = 0        # consecutive frames no view saw the body
     best_view: int = 0            # the camera that sees the torso best
+    kill_score: float = 0.0       # score without the peaks stronger tracks claim
     seeing_views: np.ndarray = field(default=None)  # (C,) bool: views seeing min_joints joints
     limbs: OwnLimbLengths = field(default_factory=OwnLimbLengths)
 
@@ -518,6 +525,11 @@ class Tracker:
         spread = ((samples - mean[:, None]).square().sum(-1) * weights).sum(1).sqrt()
         phi, conf = obs.points_limb_scores(mean, with_confidence=True)  # (C, T, L), (C, T, J)
         score = (obs.all_camera_log_scores(phi) - obs.log_score_floor()) / math.log(10.0)
+        kill_score = score
+        if self.config.claim_radius > 0 and t > 1:
+            phi = phi * ~self._claimed_limbs(obs, mean, conf, score)
+            kill_score = (obs.all_camera_log_scores(phi) - obs.log_score_floor()) / \
+                math.log(10.0)
         best = obs.best_two_views(conf)                              # (<= 2, T, J)
         best_conf = best.mean(0)
         # Two views see a joint where the second best has a detection's confidence there.
@@ -539,6 +551,24 @@ class Tracker:
             track.seeing_views = seeing_views[i]
             track.one_view_sees = bool(seen_once[i].sum() >= self.config.min_joints)
             track.score = float(score[i])
+            track.kill_score = float(kill_score[i])
+
+    def _claimed_limbs(self, obs: FrameObservation, mean, conf, score):
+        """(C, T, L) bool: limbs with an end another, higher-scoring track claims in a view.
+
+        Track k' claims track k's joint j in camera c when it scores higher, sees its own
+        joint j there (seen_confidence) and projects it within claim_radius (at k's depth).
+        """
+        uv, depth = obs.project(mean)                                # (C, T, J, 2), (C, T, J)
+        focal = self.torch_rig.K[:, 0, 0][:, None, None]
+        radius_px = focal * self.config.claim_radius / depth.clamp(min=1e-3)      # (C, T, J)
+        gap = (uv[:, :, None] - uv[:, None]).norm(dim=-1)            # (C, T, T', J)
+        gap = torch.nan_to_num(gap, nan=float('inf'))
+        stronger = score[None, :] > score[:, None]                   # (T, T'): T' beats T
+        sees = conf >= self.config.seen_confidence                   # (C, T', J)
+        claimed = (gap < radius_px[:, :, None]) & stronger[None, :, :, None] & sees[:, None]
+        claimed = claimed.any(2)                                     # (C, T, J)
+        return claimed[..., obs.limb_from] | claimed[..., obs.limb_to]
 
     def _body_velocity(self, track: '_Track', new_mean: np.ndarray, seen_twice: np.ndarray):
         """Return the body's velocity (3,) between the last two outputs.
@@ -564,7 +594,7 @@ class Tracker:
         alive = []
         for track in self.tracks:
             track.age += 1
-            if track.score >= cfg.kill_threshold:
+            if track.kill_score >= cfg.kill_threshold:
                 track.frames_unobserved = 0
                 track.observed_frames += 1
             else:
