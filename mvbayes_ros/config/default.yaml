@@ -63,6 +63,7 @@ mvbayes_tracker:
       proposal_min_pairs: 2
       ray_proposal_radius: 0.3
       claim_radius: 0.1
+      floor_depth_gain: 0.3
       tracking: true
       peak_threshold: 0.3
       epipolar_threshold_px: 15.0

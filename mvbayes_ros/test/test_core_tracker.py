@@ -152,6 +152,8 @@ def test_configuration_is_validated():
         TrackerConfig(own_limb_margin=-0.1)
     with pytest.raises(ValueError, match='claim_radius'):
         TrackerConfig(claim_radius=-0.1)
+    with pytest.raises(ValueError, match='floor_depth_gain'):
+        TrackerConfig(floor_depth_gain=-0.1)
     rig = make_ring_rig(2)
     with pytest.raises(ValueError, match='unknown tracker parameters'):
         build_tracker(rig, {'num_sample': 10})
@@ -247,3 +249,32 @@ def test_a_ghost_on_a_persons_line_of_sight_cannot_claim_their_peaks():
     assert claimed[0, 1].all()                 # camera 0: the person's peaks are theirs
     assert not claimed[1:, 1].any()            # elsewhere the ghost projects elsewhere
     assert not claimed[:, 0].any()             # nobody claims the person's own peaks
+
+
+def test_the_floor_gives_depth_when_one_view_sees_a_person():
+    from mvbayes_ros.core.tracker import ANKLES, FLOOR_FRAMES
+    rig = make_ring_rig(4, height=1.8)
+    scene = SyntheticScene(rig, SceneConfig(num_people=1, num_frames=24), seed=3)
+    start = FLOOR_FRAMES + 3
+    scene.hide(0, [1, 2, 3], range(start, 24))
+    fast = {**FAST, 'motion_model': 'zero_velocity', 'track_velocity': 0.0}
+    depth_error = {}
+    for gain in (0.0, 0.3):
+        tracker = build_tracker(rig, {**fast, 'floor_depth_gain': gain})
+        for t in range(24):
+            frame = scene.frame(t)
+            if t == start:
+                # The spell starts with the body 0.4 m too far along camera 0's line of sight.
+                track = tracker.tracks[0]
+                sight = track.samples.mean((0, 1)).numpy() - rig.cameras[0].center
+                track.samples += torch.as_tensor(0.4 * sight / np.linalg.norm(sight),
+                                                 dtype=track.samples.dtype)
+            estimate = tracker.step(frame.fields)[0]
+        truth = scene.frame(23).joints[0]
+        sight = truth - rig.cameras[0].center
+        sight /= np.linalg.norm(sight, axis=1, keepdims=True)
+        depth_error[gain] = np.abs(((estimate.joints - truth) * sight).sum(1)).mean()
+    assert tracker.tracks[0].floor[1] >= FLOOR_FRAMES and len(ANKLES) == 2
+    # The leg slides along the ray too (the search is free there), so part of the error
+    # stays: the floor takes it down by a quarter or more.
+    assert depth_error[0.3] < 0.75 * depth_error[0.0], depth_error

@@ -29,6 +29,14 @@ MAX_BODY_STEP = 0.2
 """Metres a torso moves at most in one frame (5 m/s at 25 Hz); longer is a jump."""
 MAX_REACQUIRE_DISTANCE = 1.5
 """Metres a track drifts in depth at most in a one-view spell and is still re-found."""
+ANKLES = [JOINT_INDEX['left_ankle'], JOINT_INDEX['right_ankle']]
+FLOOR_FRAMES = 5
+"""Frames with both ankles seen twice before a track trusts its floor height."""
+MIN_RAY_DESCENT = 0.15
+"""Floor depth needs a line of sight descending at least this (z of the unit ray): a
+flatter ray turns a centimetre of foot height into many of depth."""
+MAX_FLOOR_SHIFT = 0.3
+"""Metres the floor moves a track along the line of sight in one frame at most."""
 TORSO = [JOINT_INDEX[name] for name in ('left_hip', 'right_hip', 'left_shoulder',
                                         'right_shoulder', 'neck')]
 
@@ -89,6 +97,11 @@ class TrackerConfig:
     """A joint that gets no triangulated proposal takes the nearest point on the line of
     sight of a same-joint peak in any view whose ray passes closer than this (m) (0: off):
     in a one-view spell the body otherwise drifts off the one view's peaks."""
+    floor_depth_gain: float = 0.3
+    """Where no two views see a track's torso, move the whole track this fraction of the way
+    along the line of sight of its lower ankle to where that ray meets the track's own floor
+    height (learnt while two views saw its ankles) (0: off). People stand on the floor: in
+    a one-view spell the standing foot's height is the only measure of depth."""
     claim_radius: float = 0.1
     """A track's joint counts for its score (the kill test) in a view only where no track
     that scores higher has its same joint within this (m, at the joint's depth) in that
@@ -161,7 +174,7 @@ class TrackerConfig:
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
                      'track_velocity', 'proposal_radius', 'frames_kept_one_view',
                      'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius',
-                     'claim_radius'):
+                     'claim_radius', 'floor_depth_gain'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if not 0.0 <= self.proposal_fraction <= 1.0:
@@ -220,6 +233,7 @@ class _Track:
     frames_unseen: int = 0        # consecutive frames no view saw the body
     best_view: int = 0            # the camera that sees the torso best
     kill_score: float = 0.0       # score without the peaks stronger tracks claim
+    floor: list = field(default_factory=lambda: [0.0, 0])   # sum, count of stance heights
     seeing_views: np.ndarray = field(default=None)  # (C,) bool: views seeing min_joints joints
     limbs: OwnLimbLengths = field(default_factory=OwnLimbLengths)
 
@@ -284,6 +298,8 @@ class Tracker:
             if cfg.proposal_fraction > 0:
                 samples = self._propose(obs, samples)
                 timer.lap('propose')
+            if cfg.floor_depth_gain > 0:
+                samples = self._floor_depth(obs, samples)
             self._store(samples, state)
             self._estimate(obs)
             self._manage_tracks()
@@ -439,6 +455,40 @@ class Tracker:
         second = log_conf[pairs[:, 1], rows] * (pairs[:, 1] != pairs[:, 0])[:, None, None]
         return (score + second).transpose(1, 2)                     # (S, J, M)
 
+    def _floor_depth(self, obs: FrameObservation, samples):
+        """Move tracks no two views see along their lower ankle's ray to their floor height.
+
+        The standing foot is on the floor. The ankle follows the one view that sees it
+        (refinement, ray proposals), so it lies on that view's line of sight, and its height
+        along a descending ray is its depth. (The hips' height, tried as a second measure,
+        made it worse: people bend and crouch.)
+        """
+        n = self.config.num_samples
+        by_track = samples.reshape(len(self.tracks), n, NUM_JOINTS, 3)
+        shifts = torch.zeros((len(self.tracks), 3), device=self.device)
+        centres = by_track.mean(1)                                    # (T, J, 3)
+        conf = obs.points_joint_confidence(centres)                   # (C, T, J)
+        for k, track in enumerate(self.tracks):
+            if track.seen_twice is None or track.seen_twice[TORSO].any() or \
+                    track.floor[1] < FLOOR_FRAMES:
+                continue
+            view = track.best_view
+            lower = ANKLES[int(centres[k, ANKLES, 2].argmin())]
+            if not obs.present[view] or conf[view, k, lower] < self.config.seen_confidence:
+                continue
+            eye = torch.as_tensor(self.rig.cameras[view].center, dtype=samples.dtype,
+                                  device=self.device)
+            sight = centres[k, lower] - eye
+            distance = sight.norm()
+            sight = sight / distance
+            if sight[2] > -MIN_RAY_DESCENT:
+                continue
+            floor = track.floor[0] / track.floor[1]
+            step = ((floor - eye[2]) / sight[2] - distance).clamp(-MAX_FLOOR_SHIFT,
+                                                                  MAX_FLOOR_SHIFT)
+            shifts[k] = self.config.floor_depth_gain * step * sight
+        return (by_track + shifts[:, None, None]).reshape(samples.shape)
+
     def _propose(self, obs: FrameObservation, samples):
         """Give a fraction of every track's samples the detected joints near it (proposals.py).
 
@@ -547,6 +597,9 @@ class Tracker:
             track.confidence = best_conf[i].cpu().numpy()
             track.seen_twice = seen_twice[i]
             track.limbs.update(new_mean, seen_twice[i])
+            if seen_twice[i][ANKLES].all():
+                track.floor[0] += float(new_mean[ANKLES, 2].min())
+                track.floor[1] += 1
             track.best_view = int(torso_view[i])
             track.seeing_views = seeing_views[i]
             track.one_view_sees = bool(seen_once[i].sum() >= self.config.min_joints)

@@ -118,6 +118,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'proposal_min_pairs': (1, 100),
     'ray_proposal_radius': (0.0, 5.0),
     'claim_radius': (0.0, 2.0),
+    'floor_depth_gain': (0.0, 1.0),
     'peak_threshold': (0.0, 1.0),
     'epipolar_threshold_px': (0.1, 1000.0),
     'reprojection_threshold_px': (0.1, 1000.0),
