@@ -15,3 +15,7 @@ mvbayes_tracker:
       epipolar_threshold_px: 8.0
       reprojection_threshold_px: 8.0
       subtraction_radius_px: 6.0
+      # Low-resolution views measure limbs less well: a wider band around each track's own
+      # limb lengths (synthetic Campus scenes 0-2: mean MOTA 0.785 -> 0.814, aAvg 93.36 ->
+      # 93.97; the studio's 1032x776 views keep the default 0.03).
+      own_limb_margin: 0.06
