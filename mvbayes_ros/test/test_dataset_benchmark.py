@@ -118,7 +118,7 @@ def test_in_process_reads_the_dataset_parameter_files(tmp_path):
     from mvbayes_ros.tools.benchmark_datasets import yaml_tracker_params
     campus = yaml_tracker_params(data_root().parent / 'mvbayes_ros' / 'config' / 'campus.yaml')
     assert campus == {'epipolar_threshold_px': 8.0, 'reprojection_threshold_px': 8.0,
-                      'subtraction_radius_px': 6.0}
+                      'subtraction_radius_px': 6.0, 'own_limb_margin': 0.06}
     path = tmp_path / 'mine.yaml'
     path.write_text('mvbayes_tracker:\n  ros__parameters:\n    sync_slop: 0.02\n'
                     '    motion_model: gaussian\n    tracker.num_samples: 50\n')
