@@ -274,7 +274,7 @@ def test_the_floor_gives_depth_when_one_view_sees_a_person():
         sight = truth - rig.cameras[0].center
         sight /= np.linalg.norm(sight, axis=1, keepdims=True)
         depth_error[gain] = np.abs(((estimate.joints - truth) * sight).sum(1)).mean()
-    assert tracker.tracks[0].floor[1] >= FLOOR_FRAMES and len(ANKLES) == 2
+    assert tracker.tracks[0].floor_frames >= FLOOR_FRAMES and len(ANKLES) == 2
     # The leg slides along the ray too (the search is free there), so part of the error
     # stays: the floor takes it down by a quarter or more.
     assert depth_error[0.3] < 0.75 * depth_error[0.0], depth_error

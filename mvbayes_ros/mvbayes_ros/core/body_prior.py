@@ -13,6 +13,9 @@ import torch
 
 from .skeleton import LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
 
+_LIMB_ENDS = np.array(LIMBS)                            # (L, 2) joint indices
+_LIMB_RANGE = np.array(LIMB_LENGTH_RANGE)               # (L, 2) min, max metres
+
 
 class LimbLengthPrior:
     """Log prior of moving each joint of each sample by each candidate offset."""
@@ -27,7 +30,6 @@ class LimbLengthPrior:
         bounds = np.array(LIMB_LENGTH_RANGE, np.float32)
         self.low = torch.as_tensor(bounds[:, 0], device=self.device)[:, None, None]
         self.high = torch.as_tensor(bounds[:, 1], device=self.device)[:, None, None]
-        self.range = torch.as_tensor(bounds, device=self.device)              # (L, 2)
 
     def log_prior(self, samples: torch.Tensor, offsets: torch.Tensor,
                   bounds: torch.Tensor = None) -> torch.Tensor:
@@ -74,11 +76,10 @@ class OwnLimbLengths:
 
     def update(self, joints: np.ndarray, seen: np.ndarray):
         """Add the lengths of a pose's (J, 3) limbs whose ends are both `seen` (J,) bool."""
-        ends = np.array(LIMBS)
+        ends = _LIMB_ENDS
         length = np.linalg.norm(joints[ends[:, 0]] - joints[ends[:, 1]], axis=-1)
-        bounds = np.array(LIMB_LENGTH_RANGE)
         usable = seen[ends[:, 0]] & seen[ends[:, 1]] & \
-            (length >= bounds[:, 0]) & (length <= bounds[:, 1])
+            (length >= _LIMB_RANGE[:, 0]) & (length <= _LIMB_RANGE[:, 1])
         known = self.count >= self.min_frames
         # A wrong joint (a neighbour's, a false peak) must not teach a wrong length.
         usable &= ~known | (np.abs(length - self.mean()) <= self.outlier)
@@ -92,7 +93,7 @@ class OwnLimbLengths:
 
     def bounds(self, margin: float) -> np.ndarray:
         """(L, 2) (min, max) lengths: own length +- margin where known, else the range."""
-        bounds = np.array(LIMB_LENGTH_RANGE, np.float32)
+        bounds = _LIMB_RANGE.astype(np.float32)
         known = self.count >= self.min_frames
         mean = self.mean()
         bounds[known, 0] = np.maximum(bounds[known, 0], mean[known] - margin)

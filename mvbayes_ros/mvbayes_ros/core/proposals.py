@@ -57,13 +57,26 @@ def assign_points(centres: np.ndarray, points_per_joint, radius: float):
             reach = np.linalg.norm(centres[:, None, parent] - points[None, :, :3], axis=-1)
             admissible |= (reach >= low) & (reach <= high)
         cost[~admissible] = np.inf
-        owner = cost.argmin(0)                                        # (K,) nearest track
-        cost[owner[None, :] != np.arange(t)[:, None]] = np.inf        # others' points
-        best = cost.argmin(1)                                         # (T,)
-        ok = np.isfinite(cost[np.arange(t), best])
+        best, ok = _nearest_owned(cost)
         targets[ok, joint] = points[best[ok], :3]
         found[ok, joint] = True
     return targets, found
+
+
+def _nearest_owned(cost: np.ndarray, allowed: np.ndarray = None):
+    """Pick each track's nearest candidate among those it owns: cost (T, K), inf = barred.
+
+    A candidate belongs to the track it is nearest to (ownership counts every admissible
+    track, also those `allowed` (T, K) bars from taking it). Returns the best candidate
+    index per track (T,) and whether it has one (T,) bool.
+    """
+    t = cost.shape[0]
+    owner = cost.argmin(0)                                            # (K,) nearest track
+    cost = np.where(owner[None, :] != np.arange(t)[:, None], np.inf, cost)  # others' points
+    if allowed is not None:
+        cost = np.where(allowed, cost, np.inf)
+    best = cost.argmin(1)                                             # (T,)
+    return best, np.isfinite(cost[np.arange(t), best])
 
 
 def insert_proposals(samples: torch.Tensor, targets: torch.Tensor, found: torch.Tensor,
@@ -147,12 +160,7 @@ def assign_rays(centres: np.ndarray, joints: np.ndarray, origins: np.ndarray,
                             cost)
             admissible |= reach
         cost[~admissible] = np.inf
-        owner = cost.argmin(0)
-        cost[owner[None, :] != np.arange(t)[:, None]] = np.inf
-        if allowed is not None:
-            cost[~allowed[:, rows]] = np.inf
-        best = cost.argmin(1)
-        ok = np.isfinite(cost[np.arange(t), best])
+        best, ok = _nearest_owned(cost, None if allowed is None else allowed[:, rows])
         targets[ok, joint] = target[np.flatnonzero(ok), best[ok]]
         found[ok, joint] = True
     return targets, found

@@ -233,7 +233,8 @@ class _Track:
     frames_unseen: int = 0        # consecutive frames no view saw the body
     best_view: int = 0            # the camera that sees the torso best
     kill_score: float = 0.0       # score without the peaks stronger tracks claim
-    floor: list = field(default_factory=lambda: [0.0, 0])   # sum, count of stance heights
+    floor_sum: float = 0.0        # sum of the lower ankle's heights, frames two views saw both
+    floor_frames: int = 0         # frames counted in floor_sum
     seeing_views: np.ndarray = field(default=None)  # (C,) bool: views seeing min_joints joints
     limbs: OwnLimbLengths = field(default_factory=OwnLimbLengths)
 
@@ -292,11 +293,12 @@ class Tracker:
             timer.lap('predict')
             samples, state, group_of_sample = self._resample(obs, samples, state)
             timer.lap('resample')
+            limb_bounds = self._limb_bounds()
             if cfg.refinement:
-                samples = self._refine(obs, samples, group_of_sample, self._limb_bounds())
+                samples = self._refine(obs, samples, group_of_sample, limb_bounds)
             timer.lap('refine')
             if cfg.proposal_fraction > 0:
-                samples = self._propose(obs, samples)
+                samples = self._propose(obs, samples, limb_bounds)
                 timer.lap('propose')
             if cfg.floor_depth_gain > 0:
                 samples = self._floor_depth(obs, samples)
@@ -348,13 +350,12 @@ class Tracker:
         index = index + offset
         return samples[index], (None if state is None else state[index]), group_of_sample
 
-    def _limb_bounds(self, numpy: bool = False):
-        """(T, L, 2) limb length bounds per track (own lengths where known), or None."""
+    def _limb_bounds(self) -> Optional[np.ndarray]:
+        """(T, L, 2) limb length bounds per track (own lengths where known), or None (off)."""
         margin = self.config.own_limb_margin
-        if margin <= 0 or (self.limb_prior is None and not numpy):
+        if margin <= 0:
             return None
-        bounds = np.stack([track.limbs.bounds(margin) for track in self.tracks])
-        return bounds if numpy else torch.as_tensor(bounds, device=self.device)
+        return np.stack([track.limbs.bounds(margin) for track in self.tracks])
 
     def _refine(self, obs: FrameObservation, samples, group_of_sample, limb_bounds=None):
         """Joint refinement by random search (Sec. 3.2).
@@ -367,6 +368,8 @@ class Tracker:
         gives track k // num_samples's own limb lengths to the limb prior.
         """
         cfg = self.config
+        if limb_bounds is not None:
+            limb_bounds = torch.as_tensor(limb_bounds, device=self.device)
         s = samples.shape[0]
         offsets = torch.randn((cfg.refine_samples + 1, NUM_JOINTS, 3), generator=self.rng,
                               device=self.device)
@@ -463,18 +466,21 @@ class Tracker:
         along a descending ray is its depth. (The hips' height, tried as a second measure,
         made it worse: people bend and crouch.)
         """
+        coasting = [k for k, track in enumerate(self.tracks)
+                    if track.seen_twice is not None and not track.seen_twice[TORSO].any()
+                    and track.floor_frames >= FLOOR_FRAMES and obs.present[track.best_view]]
+        if not coasting:
+            return samples
         n = self.config.num_samples
         by_track = samples.reshape(len(self.tracks), n, NUM_JOINTS, 3)
         shifts = torch.zeros((len(self.tracks), 3), device=self.device)
         centres = by_track.mean(1)                                    # (T, J, 3)
         conf = obs.points_joint_confidence(centres)                   # (C, T, J)
-        for k, track in enumerate(self.tracks):
-            if track.seen_twice is None or track.seen_twice[TORSO].any() or \
-                    track.floor[1] < FLOOR_FRAMES:
-                continue
+        for k in coasting:
+            track = self.tracks[k]
             view = track.best_view
             lower = ANKLES[int(centres[k, ANKLES, 2].argmin())]
-            if not obs.present[view] or conf[view, k, lower] < self.config.seen_confidence:
+            if conf[view, k, lower] < self.config.seen_confidence:
                 continue
             eye = torch.as_tensor(self.rig.cameras[view].center, dtype=samples.dtype,
                                   device=self.device)
@@ -483,19 +489,20 @@ class Tracker:
             sight = sight / distance
             if sight[2] > -MIN_RAY_DESCENT:
                 continue
-            floor = track.floor[0] / track.floor[1]
+            floor = track.floor_sum / track.floor_frames
             step = ((floor - eye[2]) / sight[2] - distance).clamp(-MAX_FLOOR_SHIFT,
                                                                   MAX_FLOOR_SHIFT)
             shifts[k] = self.config.floor_depth_gain * step * sight
         return (by_track + shifts[:, None, None]).reshape(samples.shape)
 
-    def _propose(self, obs: FrameObservation, samples):
+    def _propose(self, obs: FrameObservation, samples, limb_bounds=None):
         """Give a fraction of every track's samples the detected joints near it (proposals.py).
 
         Only joints that two views do not see at the filter's position get proposals: a joint
         the views support needs none, and a rival point can only pull it off. The detections
         are the full maps' peaks, triangulated per camera pair and clustered as for
-        initialisation; a point counts the pairs that triangulated it.
+        initialisation; a point counts the pairs that triangulated it. `limb_bounds` (T, L, 2):
+        the tracks' limb lengths for the rays' parent reach (None: the anatomical ranges).
         """
         cfg = self.config
         n, t = cfg.num_samples, len(self.tracks)
@@ -529,8 +536,7 @@ class Tracker:
                               else np.zeros(len(self.rig), bool) for tr in self.tracks])
             on_ray, by_ray = assign_rays(centres, peaks[:, 1].astype(int), origins,
                                          directions, cfg.ray_proposal_radius,
-                                         views[:, peaks[:, 0].astype(int)],
-                                         self._limb_bounds(numpy=True))
+                                         views[:, peaks[:, 0].astype(int)], limb_bounds)
             by_ray &= wanted & ~found
             targets[by_ray] = on_ray[by_ray]
             found |= by_ray
@@ -598,8 +604,8 @@ class Tracker:
             track.seen_twice = seen_twice[i]
             track.limbs.update(new_mean, seen_twice[i])
             if seen_twice[i][ANKLES].all():
-                track.floor[0] += float(new_mean[ANKLES, 2].min())
-                track.floor[1] += 1
+                track.floor_sum += float(new_mean[ANKLES, 2].min())
+                track.floor_frames += 1
             track.best_view = int(torso_view[i])
             track.seeing_views = seeing_views[i]
             track.one_view_sees = bool(seen_once[i].sum() >= self.config.min_joints)
