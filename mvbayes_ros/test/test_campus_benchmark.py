@@ -11,11 +11,12 @@ from mvbayes_ros.tools import shelf_benchmark as bench
 import numpy as np
 import pytest
 
-# Measured on this scene (scene seed 0, 30 frames, tracker seed 0): PCP 81.7 / 94.7 / 96.3,
-# aAvg 90.9. Only pose initialisation gives aAvg 62.9 and no joint refinement 47.6, so these
-# bounds fail when tracking breaks and leave room for changes of the filter.
-MIN_AAVG = 85.0
-MIN_ACTOR = 70.0
+# Measured on this scene (scene seed 0, 30 frames, tracker seeds 0-2, with the motion clips
+# played forward): PCP 63.4 / 96.8 / 93.2, aAvg 84.5 (id0 is missed in 9 of its frames).
+# Only pose initialisation gives aAvg 56.1 and no joint refinement 74.6, so these bounds
+# fail when tracking breaks and leave room for changes of the filter.
+MIN_AAVG = 80.0
+MIN_ACTOR = 55.0
 
 
 def test_campus_scene_stays_in_view_of_all_three_cameras():

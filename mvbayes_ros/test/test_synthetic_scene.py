@@ -76,6 +76,53 @@ def test_clips_follow_the_models_mapping():
     np.testing.assert_allclose(synthetic.load_motion_clips()[0], expected, atol=1e-3)
 
 
+def _body_steps(motion):
+    """Per-frame steps (T-1, 14) of the joints relative to the hip midpoint, metres."""
+    j = JOINT_INDEX
+    root = 0.5 * (motion[:, j['left_hip']] + motion[:, j['right_hip']])
+    return np.linalg.norm(np.diff(motion - root[:, None], axis=0), axis=-1)
+
+
+def test_people_move_as_recorded_forward_never_in_reverse(rig):
+    # A scene shorter than the clips plays a window of one clip forward: every frame-to-frame
+    # body change is one of that clip's forward steps (reversed playback would walk backward).
+    scene = SyntheticScene(rig, SceneConfig(num_people=3, num_frames=120), seed=4)
+    clips = synthetic.load_motion_clips()
+    for motion in scene.trajectories:
+        steps = _body_steps(motion)
+        matched = False
+        for clip in clips:
+            clip_steps = _body_steps(clip.astype(float))
+            for start in range(len(clip) - len(motion) + 1):
+                if np.allclose(steps[:5], clip_steps[start:start + 5], atol=2e-3):
+                    matched = np.allclose(steps, clip_steps[start:start + len(steps)],
+                                          atol=2e-3)
+                    break
+            if matched:
+                break
+        assert matched
+
+
+def test_long_scenes_continue_the_clip_from_a_matching_pose():
+    clip = synthetic.load_motion_clips()[0].astype(float)
+    motion = clip[:len(clip) - 10]
+    longer = synthetic.continue_motion(motion, clip, 200)
+    assert len(motion) < len(longer) <= len(motion) + 200
+    np.testing.assert_array_equal(longer[:len(motion)], motion)
+    j = JOINT_INDEX
+    root = 0.5 * (longer[:, j['left_hip']] + longer[:, j['right_hip']])
+    typical = np.linalg.norm(np.diff(root, axis=0), axis=-1).max()
+    join = len(motion)
+    # Root and body go on smoothly across the join: no jump back to where the clip began.
+    assert np.linalg.norm(root[join] - root[join - 1]) <= typical + 1e-6
+    assert _body_steps(longer[join - 1:join + 11]).mean() < 0.03
+    # A whole scene longer than every clip is filled.
+    rig = synthetic.make_ring_rig(3)
+    scene = SyntheticScene(rig, SceneConfig(num_people=1, num_frames=len(clip) + 300), seed=1)
+    assert scene.trajectories.shape[1] == len(clip) + 300
+    assert np.isfinite(scene.trajectories).all()
+
+
 def test_same_seed_same_scene_other_seed_other_scene(rig):
     config = SceneConfig(num_people=3, num_frames=20, noise=NoiseConfig.realistic())
     first = SyntheticScene(rig, config, seed=5).frame(7)

@@ -67,7 +67,7 @@ def h36m_to_joints14(h36m: np.ndarray) -> np.ndarray:
 
 def build_motion_clips(h36m_path, out_path=MOTION_CLIPS_PATH, subject: str = 'S11',
                        actions: Sequence[str] = DEFAULT_CLIP_ACTIONS, start: int = 50,
-                       length: int = 250):
+                       length: int = 450):
     """Cut clips from the Human3.6M positions file and store them compactly.
 
     Per frame the hip midpoint (root) is stored as float32 and the joints relative to it as
@@ -101,6 +101,54 @@ def load_motion_clips(path=MOTION_CLIPS_PATH) -> List[np.ndarray]:
         joints = data['root'][:, None].astype(np.float32) + data['offsets'].astype(np.float32)
         bounds = np.cumsum(data['lengths'])[:-1]
     return np.split(joints, bounds)
+
+
+def _heading(poses: np.ndarray) -> np.ndarray:
+    """Yaw (radians) of the left-to-right hip direction of poses (..., 14, 3)."""
+    across = poses[..., _J['left_hip'], :2] - poses[..., _J['right_hip'], :2]
+    return np.arctan2(across[..., 1], across[..., 0])
+
+
+def continue_motion(motion: np.ndarray, clip: np.ndarray, frames: int,
+                    min_left: int = 50, blend: int = 10) -> np.ndarray:
+    """Extend motion (T, 14, 3) by up to `frames` frames of `clip`, played forward.
+
+    The continuation starts after the clip frame whose body pose (hip-centred, turned to the
+    same heading) is nearest the last frame's (over the last 5 frames), among those leaving
+    `min_left` frames to play. It is moved and turned so that the root and heading go on
+    from the last frame, and the remaining difference of the poses fades out over `blend`
+    frames: a motion-graph join.
+    """
+    last = motion[-1]
+    window = min(5, len(motion))
+
+    def body(poses):
+        root = 0.5 * (poses[..., _J['left_hip'], :] + poses[..., _J['right_hip'], :])
+        centred = poses - root[..., None, :]
+        yaw = -_heading(poses)
+        c, s = np.cos(yaw)[..., None], np.sin(yaw)[..., None]
+        x, y = centred[..., 0], centred[..., 1]
+        return np.stack([c * x - s * y, s * x + c * y, centred[..., 2]], -1)
+
+    # Match the last `window` frames, so that the gait phase and its direction agree too.
+    shape = body(clip)
+    ends = np.arange(window, max(len(clip) - min_left, window + 1))      # join candidates
+    recent = body(motion[-window:])
+    gap = np.stack([np.linalg.norm(shape[e - window:e] - recent, axis=-1).mean()
+                    for e in ends])
+    join = int(ends[gap.argmin()])
+    piece = clip[join - 1:join + frames].copy()     # from the matched frame
+    turn = _heading(last) - _heading(clip[join - 1])
+    c, s = np.cos(turn), np.sin(turn)
+    root_of = 0.5 * (clip[join - 1, _J['left_hip']] + clip[join - 1, _J['right_hip']])
+    root_to = 0.5 * (last[_J['left_hip']] + last[_J['right_hip']])
+    xy = piece[..., :2] - root_of[:2]
+    piece[..., 0] = c * xy[..., 0] - s * xy[..., 1] + root_to[0]
+    piece[..., 1] = s * xy[..., 0] + c * xy[..., 1] + root_to[1]
+    # The rest of the pose mismatch fades out over `blend` frames instead of jumping.
+    mismatch = last - piece[0]
+    fade = np.clip(1.0 - np.arange(1, len(piece)) / (blend + 1), 0.0, None)
+    return np.concatenate([motion, piece[1:] + fade[:, None, None] * mismatch])
 
 
 # --------------------------------------------------------------------------------------------
@@ -325,12 +373,18 @@ class SyntheticScene:
         return presence
 
     def _clip_motion(self, rng, num_frames) -> np.ndarray:
-        """Play a random clip from a random start, ping-ponging when it is too short."""
-        clip = self.clips[int(rng.integers(len(self.clips)))]
-        period = max(2 * len(clip) - 2, 1)
-        frames = (int(rng.integers(len(clip))) + np.arange(num_frames)) % period
-        frames = np.where(frames < len(clip), frames, period - frames)
-        motion = clip[frames].astype(float)
+        """Play a random clip forward from a random start.
+
+        Never backward: mocap played in reverse is a person walking backwards, whose gait
+        no motion model learns from real people (an earlier ping-pong playback made more than
+        half of the studio's walking frames backward). Where the clip is shorter than the
+        scene, it goes on from its best-matching pose (`continue_motion`).
+        """
+        clip = self.clips[int(rng.integers(len(self.clips)))].astype(float)
+        start = int(rng.integers(max(len(clip) - num_frames, 0) + 1))
+        motion = clip[start:start + num_frames]
+        while len(motion) < num_frames:
+            motion = continue_motion(motion, clip, num_frames - len(motion))
         root = 0.5 * (motion[:, _J['left_hip']] + motion[:, _J['right_hip']])
         centre = 0.5 * (root.min(axis=0) + root.max(axis=0))
         motion[..., :2] -= centre[:2]
