@@ -84,5 +84,5 @@ mvbayes_tracker:
       max_new_tracks: 10
       # world_bounds: [xmin, ymin, zmin, xmax, ymax, zmax]  (unset: none)
       estimate_weights: joint
-      track_velocity: 0.5
+      track_velocity: 0.2
       subtraction_radius_px: 12.0

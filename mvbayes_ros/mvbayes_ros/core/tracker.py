@@ -157,10 +157,11 @@ class TrackerConfig:
     or 'pose' (Eq. 6 over all cameras, as the paper's text)."""
     subtraction_radius_px: float = 12.0
     """Radius of the analytic confidence subtraction (used when no network is loaded)."""
-    track_velocity: float = 0.5
+    track_velocity: float = 0.2
     """Gain of the track's body velocity (its torso's, from the last two output poses) added
     to every sample's forecast (0: none). It carries the joints no view sees along with a
-    walking person; a track's velocity is far less noisy than one from refined samples."""
+    walking person, on top of the GRU's own forecast; a track's velocity is far less noisy
+    than one from refined samples."""
 
     def __post_init__(self):
         for name in ('num_samples', 'paf_samples', 'refine_samples', 'min_joints',
