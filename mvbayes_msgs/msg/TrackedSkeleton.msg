@@ -6,7 +6,9 @@
 # Track lifecycle states (field "state").
 # Tentative: newly initialised, not yet confirmed by enough consecutive observations.
 uint8 TENTATIVE=0
-# Confirmed: an established track that is currently observed.
+# Confirmed: an established track that is currently observed, or that one camera alone
+# still follows (for a few frames, tracker.one_view_confirmed_frames); its per-joint std
+# then carries the depth uncertainty.
 uint8 CONFIRMED=1
 # Lost: kept alive but unobserved in the latest frame(s); pose is a prediction.
 uint8 LOST=2

@@ -80,6 +80,7 @@ mvbayes_tracker:
       frames_kept: 10
       frames_kept_one_view: 20
       confirm_frames: 2
+      one_view_confirmed_frames: 10
       merge_distance: 0.15
       max_new_tracks: 10
       # world_bounds: [xmin, ymin, zmin, xmax, ymax, zmax]  (unset: none)

@@ -208,6 +208,31 @@ def test_a_track_one_view_sees_is_kept_longer_than_an_unseen_one():
     assert alive[7] == [0] and alive[8] == []         # one view: after frames_kept_one_view
 
 
+def test_a_confirmed_track_one_view_sees_stays_confirmed_for_a_while():
+    from mvbayes_ros.core.tracker import _Track
+    rig, _ = _scene(num_people=0, frames=1)
+    tracker = build_tracker(rig, {**FAST, 'frames_kept': 3, 'frames_kept_one_view': 8,
+                                  'one_view_confirmed_frames': 4, 'kill_threshold': 0.5})
+    tracks = [_Track(k, torch.zeros((1, 14, 3)), None, mean=np.full((14, 3), 2.0 * k),
+                     spread=np.zeros(14), confidence=np.ones(14), observed_frames=2)
+              for k in range(3)]
+    tracks[0].one_view_sees = tracks[2].one_view_sees = True
+    tracks[2].observed_frames = 1                     # never confirmed: tentative, then lost
+    tracker.tracks = tracks
+    states = []
+    for _ in range(6):
+        for track in tracker.tracks:
+            track.kill_score = 0.0                    # below the kill threshold: unobserved
+        tracker._manage_tracks()
+        states.append({t.track_id: tracker._report(t).state for t in tracker.tracks})
+    assert [s[0] for s in states] == ['confirmed'] * 4 + ['lost'] * 2
+    assert [s[2] for s in states] == ['lost'] * 6
+    assert [s.get(1) for s in states] == ['lost'] * 3 + [None] * 3   # no view: lost, ended
+    tracker = build_tracker(rig, {**FAST, 'one_view_confirmed_frames': 0})
+    tracks[0].frames_unobserved = 1                   # off: the paper's rule
+    assert tracker._report(tracks[0]).state == 'lost'
+
+
 def test_a_coasting_track_is_refound_along_its_line_of_sight_only():
     from mvbayes_ros.core.initialisation import PoseCandidate
     from mvbayes_ros.core.tracker import _Track

@@ -146,6 +146,10 @@ class TrackerConfig:
     spell comes back under a new ID."""
     confirm_frames: int = 2
     """Observed frames after which a track is confirmed."""
+    one_view_confirmed_frames: int = 10
+    """Unobserved frames a confirmed track stays 'confirmed' (not 'lost') while one view
+    still sees its body (min_joints joints at seen_confidence) (0: 'lost' from the first
+    unobserved frame, the paper's rule)."""
     merge_distance: float = 0.15
     """Tracks whose mean poses are closer than this (m) are duplicates; the younger ends."""
     max_new_tracks: int = 10
@@ -175,7 +179,7 @@ class TrackerConfig:
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
                      'track_velocity', 'proposal_radius', 'frames_kept_one_view',
                      'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius',
-                     'claim_radius', 'floor_depth_gain'):
+                     'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if not 0.0 <= self.proposal_fraction <= 1.0:
@@ -677,7 +681,11 @@ class Tracker:
         self.tracks = kept
 
     def _report(self, track: _Track) -> TrackEstimate:
-        if track.frames_unobserved > 0:
+        # A confirmed person whom one view still sees is followed, not lost: no second view
+        # means no score (Eq. 7 needs pairs), but the pose is there with its spread.
+        followed = track.one_view_sees and track.observed_frames >= self.config.confirm_frames \
+            and track.frames_unobserved <= self.config.one_view_confirmed_frames
+        if track.frames_unobserved > 0 and not followed:
             state = 'lost'
         elif track.observed_frames >= self.config.confirm_frames:
             state = 'confirmed'

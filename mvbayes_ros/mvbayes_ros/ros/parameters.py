@@ -132,6 +132,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'kill_threshold': (-100.0, 100.0),
     'frames_kept': (1, 100000),
     'frames_kept_one_view': (0, 100000),
+    'one_view_confirmed_frames': (0, 100000),
     'confirm_frames': (0, 100000),
     'merge_distance': (0.0, 5.0),
     'max_new_tracks': (1, 1000),
