@@ -80,7 +80,7 @@ def build_motion_clips(h36m_path, out_path=MOTION_CLIPS_PATH, subject: str = 'S1
         if key not in data.files:
             continue
         joints = h36m_to_joints14(data[key][start:start + length])
-        root = 0.5 * (joints[:, _J['left_hip']] + joints[:, _J['right_hip']])
+        root = _hip_centre(joints)
         names.append(action)
         roots.append(root.astype(np.float32))
         offsets.append((joints - root[:, None]).astype(np.float16))
@@ -103,6 +103,18 @@ def load_motion_clips(path=MOTION_CLIPS_PATH) -> List[np.ndarray]:
     return np.split(joints, bounds)
 
 
+def _hip_centre(poses: np.ndarray) -> np.ndarray:
+    """Hip midpoint (the root) of poses (..., 14, 3) -> (..., 3)."""
+    return 0.5 * (poses[..., _J['left_hip'], :] + poses[..., _J['right_hip'], :])
+
+
+def _turned(points: np.ndarray, angle) -> np.ndarray:
+    """Points (..., 3) turned by `angle` (radians, broadcast over ...) about the z axis."""
+    c, s = np.cos(angle), np.sin(angle)
+    x, y = points[..., 0], points[..., 1]
+    return np.stack([c * x - s * y, s * x + c * y, points[..., 2]], -1)
+
+
 def _heading(poses: np.ndarray) -> np.ndarray:
     """Yaw (radians) of the left-to-right hip direction of poses (..., 14, 3)."""
     across = poses[..., _J['left_hip'], :2] - poses[..., _J['right_hip'], :2]
@@ -123,28 +135,20 @@ def continue_motion(motion: np.ndarray, clip: np.ndarray, frames: int,
     window = min(5, len(motion))
 
     def body(poses):
-        root = 0.5 * (poses[..., _J['left_hip'], :] + poses[..., _J['right_hip'], :])
-        centred = poses - root[..., None, :]
-        yaw = -_heading(poses)
-        c, s = np.cos(yaw)[..., None], np.sin(yaw)[..., None]
-        x, y = centred[..., 0], centred[..., 1]
-        return np.stack([c * x - s * y, s * x + c * y, centred[..., 2]], -1)
+        centred = poses - _hip_centre(poses)[..., None, :]
+        return _turned(centred, -_heading(poses)[..., None])
 
     # Match the last `window` frames, so that the gait phase and its direction agree too.
-    shape = body(clip)
     ends = np.arange(window, max(len(clip) - min_left, window + 1))      # join candidates
-    recent = body(motion[-window:])
-    gap = np.stack([np.linalg.norm(shape[e - window:e] - recent, axis=-1).mean()
-                    for e in ends])
+    windows = np.lib.stride_tricks.sliding_window_view(body(clip), window, axis=0)
+    gap = np.linalg.norm(windows[ends - window] - np.moveaxis(body(motion[-window:]), 0, -1),
+                         axis=-2).mean(axis=(-2, -1))
     join = int(ends[gap.argmin()])
     piece = clip[join - 1:join + frames].copy()     # from the matched frame
     turn = _heading(last) - _heading(clip[join - 1])
-    c, s = np.cos(turn), np.sin(turn)
-    root_of = 0.5 * (clip[join - 1, _J['left_hip']] + clip[join - 1, _J['right_hip']])
-    root_to = 0.5 * (last[_J['left_hip']] + last[_J['right_hip']])
-    xy = piece[..., :2] - root_of[:2]
-    piece[..., 0] = c * xy[..., 0] - s * xy[..., 1] + root_to[0]
-    piece[..., 1] = s * xy[..., 0] + c * xy[..., 1] + root_to[1]
+    root_from, root_to = _hip_centre(clip[join - 1]), _hip_centre(last)
+    shifted = piece - np.array([root_from[0], root_from[1], 0.0])
+    piece[..., :2] = _turned(shifted, turn)[..., :2] + root_to[:2]
     # The rest of the pose mismatch fades out over `blend` frames instead of jumping.
     mismatch = last - piece[0]
     fade = np.clip(1.0 - np.arange(1, len(piece)) / (blend + 1), 0.0, None)
@@ -385,7 +389,7 @@ class SyntheticScene:
         motion = clip[start:start + num_frames]
         while len(motion) < num_frames:
             motion = continue_motion(motion, clip, num_frames - len(motion))
-        root = 0.5 * (motion[:, _J['left_hip']] + motion[:, _J['right_hip']])
+        root = _hip_centre(motion)
         centre = 0.5 * (root.min(axis=0) + root.max(axis=0))
         motion[..., :2] -= centre[:2]
         yaw = rng.uniform(0.0, 2.0 * np.pi)
@@ -401,7 +405,7 @@ class SyntheticScene:
             best, best_gap = None, -np.inf
             for _ in range(60):  # rejection sampling: inside the volume and apart from others
                 motion = self._clip_motion(rng, cfg.num_frames)
-                root = 0.5 * (motion[:, _J['left_hip'], :2] + motion[:, _J['right_hip'], :2])
+                root = _hip_centre(motion)[:, :2]
                 span_low, span_high = root.min(axis=0), root.max(axis=0)
                 low = np.array([x0, y0]) - span_low
                 high = np.array([x1, y1]) - span_high
@@ -421,14 +425,13 @@ class SyntheticScene:
         """Closest hip-midpoint distance to the people placed so far while both are present."""
         if not placed:
             return np.inf
-        root = 0.5 * (motion[:, _J['left_hip'], :2] + motion[:, _J['right_hip'], :2])
+        root = _hip_centre(motion)[:, :2]
         gap = np.inf
         for other, other_motion in enumerate(placed):
             both = self._present_mask(person) & self._present_mask(other)
             if not both.any():
                 continue
-            other_root = 0.5 * (other_motion[:, _J['left_hip'], :2]
-                                + other_motion[:, _J['right_hip'], :2])
+            other_root = _hip_centre(other_motion)[:, :2]
             gap = min(gap, np.linalg.norm(root[both] - other_root[both], axis=1).min())
         return gap
 
@@ -537,8 +540,7 @@ class SyntheticScene:
         if num_people < 2:
             return np.zeros(depth.shape, bool)
         # Hip midpoint appended so that the torso capsule has its lower end.
-        mid_uv, mid_depth = self.rig.project(
-            0.5 * (joints[:, _J['left_hip']] + joints[:, _J['right_hip']]))
+        mid_uv, mid_depth = self.rig.project(_hip_centre(joints))
         uv_ext = np.concatenate([uv, mid_uv[:, :, None]], axis=2)         # (C, P, 15, 2)
         depth_ext = np.concatenate([depth, mid_depth[:, :, None]], axis=2)
         cap_a = np.array([a for a, _, _ in BODY_CAPSULES])
@@ -661,8 +663,7 @@ def write_detection_layout(scene: SyntheticScene, out_dir, frames: Optional[Sequ
         frame = scene.frame(t)
         ground_truth.append({'frame': int(t), 'ids': frame.person_ids.tolist(),
                              'joints': np.round(frame.joints, 5).tolist()})
-        mid_hip = 0.5 * (frame.joints[:, _J['left_hip']] + frame.joints[:, _J['right_hip']])
-        mid_hip_uv, _ = scene.rig.project(mid_hip)
+        mid_hip_uv, _ = scene.rig.project(_hip_centre(frame.joints))
         for cam_index, cam in enumerate(scene.rig.cameras):
             cands, pafs = _body25_detections(frame, cam_index, mid_hip_uv[cam_index],
                                              (cam.width, cam.height))
