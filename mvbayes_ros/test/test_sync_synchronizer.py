@@ -185,22 +185,166 @@ def test_backward_jump_resets_and_warns():
     # Frame 50 is in flight when the loop restarts: a and b arrive on the old timeline,
     # then a's first looped message comes, before b's and c's.
     assert feed(sync, [('a', 50 * PERIOD, 2.0), ('b', 50 * PERIOD, 2.001)]) == []
-    groups = feed(sync, [('a', 0.0, 2.04)])
+    assert feed(sync, [('a', 0.0, 2.04)]) == []
+    # One camera alone does not reset everyone: frame 50 is still completed by c.
+    assert sync.drain_events() == [] and sync.stats.time_jumps == 0
+    groups = feed(sync, [('c', 50 * PERIOD, 2.041)])
+    assert [g.stamp_ns for g in groups] == [ns(50 * PERIOD)] and groups[0].complete
+    # b follows a onto the new timeline: a majority, so the synchroniser resets.
+    groups = feed(sync, [('b', 0.0, 2.042)])
     events = sync.drain_events()
-    assert [e.kind for e in events] == ['time_jump'] and events[0].camera == 'a'
-    assert 'bag loop' in events[0].detail
+    assert [e.kind for e in events] == ['time_jump'] and events[0].camera == 'b'
+    assert 'jumped back 2.000 s' in events[0].detail and 'bag loop' in events[0].detail
     assert sync.stats.time_jumps == 1
-    assert sync.stats.dropped['reset'] == 2
-    # c is still on the old timeline: its old frame 50 is dropped, not grouped.
-    groups += feed(sync, [('c', 50 * PERIOD, 2.041), ('b', 0.0, 2.042), ('c', 0.0, 2.043)])
-    assert sync.stats.dropped['reset'] == 3
+    # c is still on the old timeline until its first looped message; a's is kept.
+    groups += feed(sync, [('c', 51 * PERIOD, 2.043), ('c', 0.0, 2.044)])
+    assert sync.stats.dropped['reset'] == 1
     assert [g.reason for g in groups] == ['complete']
     assert groups[0].stamp_ns == 0
     groups = feed(sync, sum((frame(k) for k in range(1, 5)), []))
     assert [g.stamp_ns for g in groups] == [ns(k * PERIOD) for k in range(1, 5)]
     assert all(g.complete for g in groups)
     assert sync.stats.time_jumps == 1
+    assert sync.stats.dropped['late'] == 0 and sync.stats.dropped['quarantined'] == 0
+    assert sync.drain_events() == [] and sync.quarantined == {}
+
+
+def run_rig(sync, frames, camera_stamp, start=0, poll=True):
+    """Play frames start..start+frames-1 at 25 Hz; camera_stamp(cam, k) gives a stamp or None.
+
+    Return the groups; a, b, c arrive 1 ms apart with their given stamps.
+    """
+    groups = []
+    for k in range(start, start + frames):
+        now = k * PERIOD
+        for i, cam in enumerate(CAMS):
+            stamp = camera_stamp(cam, k)
+            if stamp is not None:
+                groups += sync.add(cam, ns(stamp), (cam, k), now + 0.001 * i)
+        if poll:
+            groups += sync.poll(now + 0.01)
+    return groups
+
+
+def test_one_camera_jumping_back_is_quarantined_while_the_others_are_tracked():
+    sync = make(announce_delay=0.2)
+    groups = run_rig(sync, 50, lambda cam, k: k * PERIOD)
+    assert len(groups) == 50 and all(g.complete for g in groups)
+    # c's clock restarts at 0 for 2 s (50 frames), then comes back.
+    groups = run_rig(sync, 50, lambda cam, k: (k - 50) * PERIOD if cam == 'c' else k * PERIOD,
+                     start=50)
+    assert [g.stamp_ns for g in groups] == [ns(k * PERIOD) for k in range(50, 100)]
+    assert all(g.missing == ('c',) for g in groups)
+    # c is not waited for: a and b form their frame at once (not after max_delay).
+    assert all(g.reason == 'skipped' for g in groups[1:])
+    assert sync.stats.time_jumps == 0 and sync.stats.dropped['reset'] == 0
     assert sync.stats.dropped['late'] == 0
+    events = sync.drain_events()
+    assert [e.kind for e in events] == ['quarantined'] and events[0].camera == 'c'
+    assert '2.000 s behind the other cameras' in events[0].detail
+    assert list(sync.quarantined) == ['c']
+    groups = run_rig(sync, 10, lambda cam, k: k * PERIOD, start=100)
+    # Released by its third agreeing message (too late for that frame, which a and b formed
+    # without waiting); from then on c is in every frame again.
+    assert [g.missing for g in groups] == [('c',)] * 3 + [()] * 7
+    assert [e.kind for e in sync.drain_events()] == ['quarantine_ended']
+    assert sync.quarantined == {}
+    assert sync.stats.dropped['quarantined'] == 52 and sync.stats.quarantines['c'] == 1
+
+
+def test_far_future_stamp_does_not_move_the_horizon():
+    sync = make(announce_delay=0.2)
+    run_rig(sync, 20, lambda cam, k: k * PERIOD)
+    # c sends one stamp an hour ahead, then goes quiet for 3 s.
+    groups = run_rig(sync, 1, lambda cam, k: k * PERIOD + (3600.0 if cam == 'c' else 0.0),
+                     start=20)
+    groups += run_rig(sync, 75, lambda cam, k: None if cam == 'c' else k * PERIOD, start=21)
+    assert [g.stamp_ns for g in groups] == [ns(k * PERIOD) for k in range(20, 96)]
+    assert sync.stats.dropped['late'] == 0 and sync.stats.time_jumps == 0
+    assert [e.kind for e in sync.drain_events()] == ['quarantined', 'camera_dead']
+    assert 'ahead of the other cameras' in sync.quarantined['c']
+    # c comes back with a sane clock: released and tracked again.
+    groups = run_rig(sync, 6, lambda cam, k: k * PERIOD, start=96)
+    assert [g.missing for g in groups][-3:] == [(), (), ()]
+    assert [e.kind for e in sync.drain_events()] == ['camera_alive', 'quarantine_ended']
+
+
+def test_camera_alternating_between_two_clocks_never_resets():
+    sync = make(announce_delay=0.2)
+    run_rig(sync, 10, lambda cam, k: k * PERIOD)
+
+    def alternating(cam, k):
+        if cam == 'c' and k % 2:
+            return 1000.0 + k * PERIOD  # a second clock, 1000 s ahead
+        return k * PERIOD
+    groups = run_rig(sync, 200, alternating, start=10)
+    assert sync.stats.time_jumps == 0
+    assert [g.stamp_ns for g in groups] == [ns(k * PERIOD) for k in range(10, 210)]
+    # Quarantined once and kept there: its good-clock messages never make three in a row.
+    assert [e.kind for e in sync.drain_events()] == ['quarantined']
+    assert sync.stats.quarantines['c'] == 1
+    assert all(g.missing == ('c',) for g in groups[5:])
+
+
+def test_two_camera_rig_resets_only_when_both_jump():
+    sync = StampSynchronizer(['a', 'b'], slop=0.01, queue_depth=10, max_delay=0.1,
+                             announce_delay=0.2)
+    groups = []
+    for k in range(30):
+        groups += sync.add('a', ns(k * PERIOD), k, k * PERIOD)
+        groups += sync.add('b', ns(k * PERIOD), k, k * PERIOD + 0.001)
+    for k in range(30, 60):  # b jumps back alone: quarantined, a goes on
+        groups += sync.add('a', ns(k * PERIOD), k, k * PERIOD)
+        groups += sync.add('b', ns((k - 30) * PERIOD), k, k * PERIOD + 0.001)
+        groups += sync.poll(k * PERIOD + 0.01)
+    assert sync.stats.time_jumps == 0 and len(groups) == 60
+    assert 'b' in sync.quarantined
+    # Now a jumps onto b's clock as well: both agree, so it is a reset, and b is released.
+    groups = []
+    for k in range(60, 70):
+        groups += sync.add('a', ns((k - 30) * PERIOD), k, k * PERIOD)
+        groups += sync.add('b', ns((k - 30) * PERIOD), k, k * PERIOD + 0.001)
+    assert sync.stats.time_jumps == 1 and sync.quarantined == {}
+    # b's held messages start the new timeline; from a's first stamp on, frames are complete.
+    assert [g.stamp_ns for g in groups if g.complete] == [ns(k * PERIOD) for k in range(30, 40)]
+
+
+def test_single_camera_loop_resets_at_once():
+    sync = StampSynchronizer(['only'], slop=0.01, queue_depth=2, max_delay=1.0)
+    for k in range(50):
+        assert len(sync.add('only', ns(k * PERIOD), k, k * PERIOD)) == 1
+    [group] = sync.add('only', ns(0.0), 'loop', 2.0)
+    assert group.messages == {'only': 'loop'} and sync.stats.time_jumps == 1
+
+
+def test_camera_left_on_the_old_timeline_is_quarantined_after_the_grace():
+    sync = make(announce_delay=0.2)
+    run_rig(sync, 100, lambda cam, k: k * PERIOD)
+    # a and b loop back to 0, c keeps its old clock.
+    groups = run_rig(sync, 30, lambda cam, k: k * PERIOD if cam == 'c' else (k - 100) * PERIOD,
+                     start=100)
+    assert sync.stats.time_jumps == 1
+    assert [e.kind for e in sync.drain_events()] == ['time_jump', 'quarantined']
+    assert list(sync.quarantined) == ['c'] and 'ahead of' in sync.quarantined['c']
+    assert [g.stamp_ns for g in groups] == [ns(k * PERIOD) for k in range(30)]
+
+
+def test_busy_caller_does_not_kill_cameras_or_time_out_groups():
+    sync = make(max_service_gap=0.05, camera_timeout=0.5, max_delay=0.1)
+    groups = run_rig(sync, 10, lambda cam, k: k * PERIOD)
+    assert len(groups) == 10
+    # a and b of frame 10 arrive, then the caller is busy for 3 s before c's message.
+    groups = feed(sync, [('a', 10 * PERIOD, 0.4), ('b', 10 * PERIOD, 0.401)])
+    groups += sync.poll(3.4)
+    assert groups == [] and sync.dead_cameras == ()
+    groups = feed(sync, [('c', 10 * PERIOD, 3.401)])
+    assert len(groups) == 1 and groups[0].complete
+    assert sync.drain_events() == []
+    # Without the bound the same pause declares every camera dead.
+    sync = make(camera_timeout=0.5)
+    run_rig(sync, 10, lambda cam, k: k * PERIOD)
+    sync.poll(3.4)
+    assert sync.dead_cameras == CAMS
 
 
 def test_small_backward_step_is_late_not_a_jump():

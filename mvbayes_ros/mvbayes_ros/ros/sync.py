@@ -7,24 +7,40 @@ stamp lies within ``slop`` of the anchor. Groups are emitted in stamp order:
 
 * at once when every camera has a member (``reason='complete'``);
 * with the cameras present when every missing camera is either *dead* (nothing received for
-  ``camera_timeout`` seconds, or never since the first message of any camera) or, with
-  ``assume_ordered``, has already delivered a later stamp and so dropped this frame
-  (``reason='skipped'``);
+  ``camera_timeout`` seconds, or never since the first message of any camera), quarantined
+  (below) or, with ``assume_ordered``, has already delivered a later stamp and so dropped this
+  frame (``reason='skipped'``);
 * with the cameras present once the group has waited ``max_delay`` seconds since its first
   message arrived (``reason='timeout'``); this is what tolerates out-of-order delivery.
 
+**Per-camera clock model.** A stamp *agrees* with the other cameras when it lies within
+``jump_threshold`` of the latest stamp of most of the healthy other cameras (the upper bound
+grows with the time since that camera's message arrived, so a pause is not a jump). A camera
+whose stamp disagrees (its clock jumped back, e.g. to 0, or runs far ahead) is *quarantined*:
+its messages are held aside and never reach the queues or move the horizon, the others are
+tracked without it, and once it has disagreed for ``announce_delay`` seconds a
+``quarantined`` event says so. It leaves quarantine (``quarantine_ended``) after
+``release_after`` consecutive agreeing messages, so a camera alternating between two clocks
+stays out instead of flapping. Only when a majority of the live cameras move to the same new
+clock together (a bag loop, a rig-wide clock step) is the synchroniser reset (``time_jump``):
+pending groups are dropped, the held messages of the cameras that jumped start the new
+timeline, and the cameras still on the old one are not waited for with their old stamps.
+
 Arrival times (``now``) come from the caller's monotonic clock, which keeps the class
-deterministic and testable. Bad or useless messages are dropped and counted by reason:
-``duplicate`` (same camera and stamp as a queued or already emitted message), ``late`` (older
-than the last emitted group: its frame is gone), ``overflow`` (a camera's queue exceeded
-``queue_depth``; the oldest message is dropped), ``unknown_camera``, ``reset`` (pending when a
-backward stamp jump, e.g. a looping bag, reset the synchroniser) and ``superseded`` (a second
-message of a camera inside an emitted group's window).
+deterministic and testable. With ``max_service_gap`` a longer gap between two calls counts as
+only that long: the owner was busy (a long frame in a single-threaded executor), not the cameras
+silent, so it neither kills cameras nor times out groups. Bad or useless messages are dropped
+and counted by reason: ``duplicate`` (same camera and stamp as a queued or already emitted
+message), ``late`` (older than the last emitted group: its frame is gone), ``overflow`` (a
+camera's queue exceeded ``queue_depth``; the oldest message is dropped), ``unknown_camera``,
+``reset`` (pending at a time jump, or a camera's old-timeline stamps after it), ``quarantined``
+(from a quarantined camera) and ``superseded`` (a second message of a camera inside an emitted
+group's window).
 """
 from collections import Counter, deque
 from dataclasses import dataclass, field
 import math
-from typing import Any, Dict, Hashable, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Hashable, Iterable, List, Optional, Sequence, Tuple
 
 NANOSECONDS = 1_000_000_000
 
@@ -54,7 +70,9 @@ class SyncGroup:
 class SyncEvent:
     """Something the owner should log once (not per frame)."""
 
-    kind: str                 # 'time_jump' | 'camera_dead' | 'camera_alive'
+    # 'time_jump' | 'camera_dead' | 'camera_alive' | 'quarantined' | 'quarantine_ended'
+    # (and the ClockOffsetMonitor's 'clock_offset' | 'clock_offset_ok')
+    kind: str
     camera: Optional[Hashable]
     detail: str
 
@@ -67,6 +85,19 @@ class _Pending:
 
 
 @dataclass
+class _Quarantine:
+    """A camera whose stamps disagree with the other cameras."""
+
+    since: float               # arrival time it began
+    stamp_ns: int              # its latest disagreeing stamp
+    detail: str                # why, for logs and diagnostics
+    held: deque                # its latest disagreeing messages: a bag loop's first frames
+    agreeing: int = 0          # consecutive messages that agreed with the others
+    announced: bool = False    # 'quarantined' event sent (after announce_delay)
+    dropped: int = 0           # its messages dropped so far
+
+
+@dataclass
 class SyncStats:
     """Counters for diagnostics; all monotonically increasing."""
 
@@ -75,6 +106,7 @@ class SyncStats:
     emitted: Counter = field(default_factory=Counter)    # camera -> messages in groups
     missed: Counter = field(default_factory=Counter)     # camera -> groups it was absent from
     dropped: Counter = field(default_factory=Counter)    # reason -> messages dropped
+    quarantines: Counter = field(default_factory=Counter)  # camera -> times quarantined
     groups_complete: int = 0
     groups_partial: int = 0
     time_jumps: int = 0
@@ -85,7 +117,9 @@ class StampSynchronizer:
 
     def __init__(self, cameras: Sequence[Hashable], slop: float, queue_depth: int,
                  max_delay: float, camera_timeout: float = 1.0,
-                 jump_threshold: float = 1.0, assume_ordered: bool = True):
+                 jump_threshold: float = 1.0, assume_ordered: bool = True,
+                 release_after: int = 3, announce_delay: Optional[float] = None,
+                 max_service_gap: Optional[float] = None):
         """
         Create a synchroniser.
 
@@ -94,22 +128,37 @@ class StampSynchronizer:
         :param queue_depth: messages kept per camera; the oldest is dropped beyond it.
         :param max_delay: longest wait (s, arrival clock) for missing cameras.
         :param camera_timeout: a camera silent this long (s, arrival clock) is not waited for.
-        :param jump_threshold: a stamp this much (s) older than the camera's last one is a
-            backward time jump (bag loop) and resets the synchroniser.
+        :param jump_threshold: a stamp this much (s) away from the other cameras' disagrees
+            with them: that camera is quarantined, or, when most cameras jump together (bag
+            loop), the synchroniser is reset.
         :param assume_ordered: a camera that delivered a later stamp is not waited for.
+        :param release_after: consecutive agreeing messages that end a quarantine.
+        :param announce_delay: seconds a camera must disagree before it is announced as
+            quarantined (a bag loop moves all cameras within a frame; default
+            min(camera_timeout, max(0.25, 2 max_delay))).
+        :param max_service_gap: a gap (s) between calls longer than this counts as this long
+            (the caller was busy); None: arrival time is taken as it is.
         """
         cameras = list(cameras)
         if not cameras:
             raise ValueError('the synchroniser needs at least one camera')
         if len(set(cameras)) != len(cameras):
             raise ValueError(f'camera names must be unique, got {cameras}')
+        if announce_delay is None:
+            announce_delay = min(camera_timeout, max(0.25, 2.0 * max_delay))
         for name, value in (('slop', slop), ('max_delay', max_delay),
                             ('camera_timeout', camera_timeout),
-                            ('jump_threshold', jump_threshold)):
+                            ('jump_threshold', jump_threshold),
+                            ('announce_delay', announce_delay)):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f'{name} must be finite and >= 0, got {value}')
+        if max_service_gap is not None and not (math.isfinite(max_service_gap)
+                                                and max_service_gap > 0):
+            raise ValueError(f'max_service_gap must be finite and > 0, got {max_service_gap}')
         if int(queue_depth) < 1:
             raise ValueError(f'queue_depth must be >= 1, got {queue_depth}')
+        if int(release_after) < 1:
+            raise ValueError(f'release_after must be >= 1, got {release_after}')
         self.cameras = tuple(cameras)
         self.slop_ns = int(round(slop * NANOSECONDS))
         self.queue_depth = int(queue_depth)
@@ -117,66 +166,63 @@ class StampSynchronizer:
         self.camera_timeout = float(camera_timeout)
         self.jump_threshold_ns = int(round(jump_threshold * NANOSECONDS))
         self.assume_ordered = bool(assume_ordered)
+        self.release_after = int(release_after)
+        self.announce_delay = float(announce_delay)
+        self.max_service_gap = max_service_gap
         self.stats = SyncStats()
         self._queues = {cam: deque() for cam in self.cameras}
         self._last_arrival: Dict[Hashable, Optional[float]] = {c: None for c in self.cameras}
         self._last_stamp: Dict[Hashable, Optional[int]] = {c: None for c in self.cameras}
         self._last_emitted: Dict[Hashable, Optional[int]] = {c: None for c in self.cameras}
         self._dead = set()
-        # Cameras still on the old timeline after a jump: their old-timeline stamps are dropped.
-        self._awaiting_jump = set()
+        self._quarantine: Dict[Hashable, _Quarantine] = {}
+        # Cameras still on the old timeline after a time jump -> when the jump happened.
+        self._awaiting_jump: Dict[Hashable, float] = {}
         self._horizon_ns: Optional[int] = None  # window end of the last emitted group
         self._start: Optional[float] = None  # arrival time of the first message
+        self._last_call: Optional[float] = None
+        self._unheard = 0.0  # caller-busy time taken out of the arrival clock
         self._events: List[SyncEvent] = []
 
     # -- public API ---------------------------------------------------------------------------
 
     def add(self, camera: Hashable, stamp_ns: int, message: Any, now: float) -> List[SyncGroup]:
         """Offer one message; return the groups that became ready, oldest first."""
+        now = self._listening_time(now)
         if self._start is None:
             self._start = now
         if camera not in self._queues:
             self.stats.dropped['unknown_camera'] += 1
-            return self.poll(now)
+            return self._poll(now)
         stamp_ns = int(stamp_ns)
         self.stats.received[camera] += 1
-        if self._is_backward_jump(camera, stamp_ns):
-            self._reset(camera, stamp_ns)
-        if camera in self._awaiting_jump:
-            if self._last_stamp[camera] is not None and \
-                    stamp_ns >= self._last_stamp[camera] - self.jump_threshold_ns:
-                # Still the old timeline of a camera whose bag loop has not reached it yet.
-                self._mark_alive(camera, now)
-                self.stats.dropped['reset'] += 1
-                return self.poll(now)
-            self._awaiting_jump.discard(camera)
-            self._last_stamp[camera] = None
+        agrees = self._agrees(camera, stamp_ns, now)
         self._mark_alive(camera, now)
-        self._last_stamp[camera] = stamp_ns if self._last_stamp[camera] is None \
-            else max(self._last_stamp[camera], stamp_ns)
-        queue = self._queues[camera]
-        if stamp_ns == self._last_emitted[camera] or any(p.stamp_ns == stamp_ns for p in queue):
-            self.stats.dropped['duplicate'] += 1
-            return self.poll(now)
-        if self._horizon_ns is not None and stamp_ns <= self._horizon_ns:
-            self.stats.dropped['late'] += 1
-            return self.poll(now)
-        self._insert_sorted(queue, _Pending(stamp_ns, now, message))
-        self.stats.accepted[camera] += 1
-        while len(queue) > self.queue_depth:
-            queue.popleft()
-            self.stats.dropped['overflow'] += 1
-        return self.poll(now)
+        pending = _Pending(stamp_ns, now, message)
+        if camera in self._awaiting_jump:
+            if agrees:
+                del self._awaiting_jump[camera]
+                self._last_stamp[camera] = None  # its old timeline is over
+            elif now - self._awaiting_jump[camera] < self.announce_delay:
+                self.stats.dropped['reset'] += 1  # the loop has not reached this camera yet
+                return self._poll(now)
+            else:  # it stays on the old clock: an outlier now
+                del self._awaiting_jump[camera]
+        if camera in self._quarantine:
+            if not self._quarantined_message(camera, pending, agrees, now):
+                return self._poll(now)
+        elif not agrees:
+            if self._moves_majority(camera, stamp_ns, now):
+                self._time_jump(camera, stamp_ns, now, {camera: [pending]})
+            else:
+                self._start_quarantine(camera, pending, now)
+            return self._poll(now)
+        self._accept(camera, pending)
+        return self._poll(now)
 
     def poll(self, now: float) -> List[SyncGroup]:
         """Emit every group that is ready at arrival-clock time ``now`` (call periodically)."""
-        self._update_dead(now)
-        groups = []
-        while True:
-            group = self._try_emit(now)
-            if group is None:
-                return groups
-            groups.append(group)
+        return self._poll(self._listening_time(now))
 
     def drain_events(self) -> List[SyncEvent]:
         """Return and forget the events since the last call."""
@@ -192,7 +238,179 @@ class StampSynchronizer:
         """Cameras currently considered dead, in camera order."""
         return tuple(c for c in self.cameras if c in self._dead)
 
-    # -- internals ----------------------------------------------------------------------------
+    @property
+    def quarantined(self) -> Dict[Hashable, str]:
+        """Announced quarantined cameras -> why, in camera order."""
+        return {c: self._quarantine[c].detail for c in self.cameras
+                if c in self._quarantine and self._quarantine[c].announced}
+
+    # -- clock model --------------------------------------------------------------------------
+
+    def _listening_time(self, now: float) -> float:
+        """Arrival clock without the gaps during which the caller was busy."""
+        if self._last_call is not None and self.max_service_gap is not None:
+            gap = now - self._last_call
+            if gap > self.max_service_gap:
+                self._unheard += gap - self.max_service_gap
+        self._last_call = now
+        return now - self._unheard
+
+    def _reference_cameras(self, camera) -> List[Hashable]:
+        """Other cameras whose clocks define the common timeline now."""
+        return [c for c in self.cameras if c != camera and self._last_stamp[c] is not None
+                and c not in self._quarantine and c not in self._dead
+                and c not in self._awaiting_jump]
+
+    def _near(self, stamp_ns: int, reference_ns: int, arrival: float, now: float) -> bool:
+        """Whether a stamp is on the clock of reference_ns, seen at arrival."""
+        ahead = self.jump_threshold_ns + int(max(0.0, now - arrival) * NANOSECONDS)
+        return reference_ns - self.jump_threshold_ns <= stamp_ns <= reference_ns + ahead
+
+    def _agrees(self, camera, stamp_ns: int, now: float) -> bool:
+        """Whether the stamp agrees with most healthy other cameras (or its own past)."""
+        references = self._reference_cameras(camera)
+        if not references:
+            if camera in self._quarantine:
+                return False  # nothing to agree with: only a majority can release it
+            last = self._last_stamp[camera]
+            return last is None or self._near(stamp_ns, last, self._last_arrival[camera], now)
+        votes = sum(self._near(stamp_ns, self._last_stamp[c], self._last_arrival[c], now)
+                    for c in references)
+        return 2 * votes >= len(references)
+
+    def _moves_majority(self, camera, stamp_ns: int, now: float) -> bool:
+        """Whether this camera and the quarantined ones on its clock are most live cameras."""
+        live = [c for c in self.cameras if c not in self._dead]
+        same_clock = 1 + sum(
+            1 for c, q in self._quarantine.items() if c != camera and c not in self._dead
+            and self._near(stamp_ns, q.stamp_ns, self._last_arrival[c], now))
+        return 2 * same_clock > len(live)
+
+    def _reference_stamp(self, camera) -> Optional[int]:
+        stamps = sorted(self._last_stamp[c] for c in self._reference_cameras(camera))
+        if not stamps:
+            return self._last_stamp[camera]
+        return stamps[len(stamps) // 2]
+
+    def _start_quarantine(self, camera, pending: _Pending, now: float):
+        reference = self._reference_stamp(camera)
+        if reference is None:
+            where = 'disagrees with the other cameras'
+        else:
+            offset = (pending.stamp_ns - reference) / NANOSECONDS
+            where = (f'is {abs(offset):.3f} s {"behind" if offset < 0 else "ahead of"} the '
+                     f'{"other cameras" if self._reference_cameras(camera) else "its past"}')
+        detail = (f'camera {camera}: header stamp {pending.stamp_ns / NANOSECONDS:.3f} s '
+                  f'{where} (sync_jump_threshold {self.jump_threshold_ns / NANOSECONDS:g} s): '
+                  'quarantined, tracking without it until its stamps agree with the others')
+        quarantine = _Quarantine(now, pending.stamp_ns, detail, deque())
+        self._quarantine[camera] = quarantine
+        self.stats.quarantines[camera] += 1
+        self._hold(quarantine, pending)
+
+    def _hold(self, quarantine: _Quarantine, pending: _Pending):
+        if len(quarantine.held) >= self.queue_depth:
+            quarantine.held.popleft()
+            self._drop_quarantined(quarantine)
+        quarantine.held.append(pending)
+        quarantine.stamp_ns = pending.stamp_ns
+
+    def _drop_quarantined(self, quarantine: _Quarantine, count: int = 1):
+        self.stats.dropped['quarantined'] += count
+        quarantine.dropped += count
+
+    def _quarantined_message(self, camera, pending: _Pending, agrees: bool, now: float) -> bool:
+        """Handle a quarantined camera's message; True when it was released to go on."""
+        quarantine = self._quarantine[camera]
+        if not agrees:
+            quarantine.agreeing = 0
+            self._hold(quarantine, pending)
+            if self._moves_majority(camera, pending.stamp_ns, now):
+                self._time_jump(camera, pending.stamp_ns, now, {})
+            return False
+        quarantine.agreeing += 1
+        if quarantine.agreeing < self.release_after:
+            self._drop_quarantined(quarantine)
+            return False
+        del self._quarantine[camera]
+        self._drop_quarantined(quarantine, len(quarantine.held))
+        self._last_stamp[camera] = None  # restart its clock on the common timeline
+        if quarantine.announced:
+            self._events.append(SyncEvent(
+                'quarantine_ended', camera,
+                f'camera {camera}: stamps agree with the other cameras again after '
+                f'{now - quarantine.since:.1f} s; tracked again ({quarantine.dropped} '
+                'messages dropped while quarantined)'))
+        return True
+
+    def _time_jump(self, camera, stamp_ns: int, now: float, extra: Dict[Hashable, list]):
+        """Reset onto the clock that most cameras moved to; their held messages start it."""
+        old = self._reference_stamp(camera)
+        jumped = {camera: list(extra.get(camera, []))}
+        for cam, quarantine in list(self._quarantine.items()):
+            if cam == camera or (cam not in self._dead and self._near(
+                    stamp_ns, quarantine.stamp_ns, self._last_arrival[cam], now)):
+                del self._quarantine[cam]
+                jumped.setdefault(cam, []).extend(quarantine.held)
+        dropped = sum(len(q) for q in self._queues.values())
+        self.stats.dropped['reset'] += dropped
+        self.stats.time_jumps += 1
+        for queue in self._queues.values():
+            queue.clear()
+        self._horizon_ns = None
+        for cam in self.cameras:
+            self._last_emitted[cam] = None
+        self._awaiting_jump = {c: now for c in self.cameras if c not in jumped
+                               and self._last_stamp[c] is not None
+                               and c not in self._quarantine}
+        for cam, held in jumped.items():
+            self._last_stamp[cam] = None
+            for pending in sorted(held, key=lambda p: p.stamp_ns):
+                lo = stamp_ns - self.jump_threshold_ns
+                if lo <= pending.stamp_ns <= stamp_ns + self.jump_threshold_ns:
+                    self._accept(cam, pending)
+                else:
+                    self.stats.dropped['quarantined'] += 1
+        if old is None:
+            moved = 'moved'
+        else:
+            moved = (f'jumped {"back" if stamp_ns < old else "forward"} '
+                     f'{abs(stamp_ns - old) / NANOSECONDS:.3f} s')
+        names = ', '.join(str(c) for c in self.cameras if c in jumped)
+        self._events.append(SyncEvent(
+            'time_jump', camera,
+            f'header stamps {moved} on {len(jumped)} of {len(self.cameras)} cameras ({names}; '
+            f'bag loop?); synchroniser reset, {dropped} pending messages dropped'))
+
+    def _accept(self, camera, pending: _Pending):
+        """Queue a message on the common timeline (duplicates and late ones are dropped)."""
+        stamp_ns = pending.stamp_ns
+        last = self._last_stamp[camera]
+        self._last_stamp[camera] = stamp_ns if last is None else max(last, stamp_ns)
+        queue = self._queues[camera]
+        if stamp_ns == self._last_emitted[camera] or any(p.stamp_ns == stamp_ns for p in queue):
+            self.stats.dropped['duplicate'] += 1
+            return
+        if self._horizon_ns is not None and stamp_ns <= self._horizon_ns:
+            self.stats.dropped['late'] += 1
+            return
+        self._insert_sorted(queue, pending)
+        self.stats.accepted[camera] += 1
+        while len(queue) > self.queue_depth:
+            queue.popleft()
+            self.stats.dropped['overflow'] += 1
+
+    # -- grouping -----------------------------------------------------------------------------
+
+    def _poll(self, now: float) -> List[SyncGroup]:
+        self._update_dead(now)
+        self._announce(now)
+        groups = []
+        while True:
+            group = self._try_emit(now)
+            if group is None:
+                return groups
+            groups.append(group)
 
     @staticmethod
     def _insert_sorted(queue: deque, item: _Pending):
@@ -202,29 +420,13 @@ class StampSynchronizer:
             index -= 1
         queue.insert(index, item)
 
-    def _is_backward_jump(self, camera, stamp_ns: int) -> bool:
-        last = self._last_stamp[camera]
-        return (last is not None and camera not in self._awaiting_jump
-                and stamp_ns < last - self.jump_threshold_ns)
-
-    def _reset(self, camera, stamp_ns: int):
-        dropped = sum(len(q) for q in self._queues.values())
-        self.stats.dropped['reset'] += dropped
-        self.stats.time_jumps += 1
-        for queue in self._queues.values():
-            queue.clear()
-        last = self._last_stamp[camera]
-        self._events.append(SyncEvent(
-            'time_jump', camera,
-            f'stamp jumped back {(last - stamp_ns) / NANOSECONDS:.3f} s on camera {camera} '
-            f'(bag loop?); synchroniser reset, {dropped} pending messages dropped'))
-        self._horizon_ns = None
-        for cam in self.cameras:
-            self._last_emitted[cam] = None
-        self._awaiting_jump = {c for c in self.cameras
-                               if c != camera and self._last_stamp[c] is not None
-                               and self._last_stamp[c] > stamp_ns + self.jump_threshold_ns}
-        self._last_stamp[camera] = None
+    def _announce(self, now: float):
+        for camera in self.cameras:
+            quarantine = self._quarantine.get(camera)
+            if quarantine is not None and not quarantine.announced \
+                    and now - quarantine.since >= self.announce_delay:
+                quarantine.announced = True
+                self._events.append(SyncEvent('quarantined', camera, quarantine.detail))
 
     def _mark_alive(self, camera, now: float):
         self._last_arrival[camera] = now
@@ -247,7 +449,7 @@ class StampSynchronizer:
 
     def _waitable(self, camera) -> bool:
         """Whether a group should wait for this camera at all."""
-        return camera not in self._dead
+        return camera not in self._dead and camera not in self._quarantine
 
     def _try_emit(self, now: float) -> Optional[SyncGroup]:
         heads = [q[0].stamp_ns for q in self._queues.values() if q]
