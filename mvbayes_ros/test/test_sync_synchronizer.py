@@ -412,3 +412,29 @@ def test_no_camera_is_declared_dead_before_any_message():
     feed(sync, [('a', 0.04, 10.25)])
     sync.poll(10.31)
     assert sync.dead_cameras == ('b', 'c')
+
+
+def replay_loops(monitor, loops=4, frames=150, rate=2.0):
+    """A single-clock bag of 3 cameras looped at `rate`; camera c lags a frame; return events."""
+    events = []
+    lag = {'a': 0.0, 'b': 0.004, 'c': 0.02}
+    for loop in range(loops):
+        for k in range(frames):
+            for camera in CAMS:
+                now = (loop * frames + k) * PERIOD / rate + lag[camera]
+                event = monitor.observe(camera, ns(k * PERIOD), now)
+                if event is not None:
+                    events.append(event)
+    return events
+
+
+def test_clock_offset_monitor_restarts_on_a_bag_loop():
+    from mvbayes_ros.ros.sync import ClockOffsetMonitor
+    monitor = ClockOffsetMonitor(CAMS, tolerance=0.1)
+    assert replay_loops(monitor) == []
+    assert monitor.restarts == {'a': 3, 'b': 3, 'c': 3}
+    # Without restarting, the loops mix two timelines in the medians: false alarms.
+    assert replay_loops(ClockOffsetMonitor(CAMS, tolerance=0.1, jump_threshold=0.0))
+    # reset() forgets everything (the node calls it on a time jump).
+    monitor.reset()
+    assert monitor.offsets() == {}

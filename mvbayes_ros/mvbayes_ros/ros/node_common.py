@@ -6,6 +6,7 @@ these names.
 """
 from dataclasses import dataclass
 from pathlib import Path
+import re
 from typing import Any, Dict, Hashable, List, Optional, Tuple
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -19,27 +20,56 @@ class StartupError(RuntimeError):
     """The node cannot start with its parameters; the message says why."""
 
 
-class ThrottledWarnings:
-    """Warn at most once per period per key, telling how many were suppressed."""
+# Numbers (stamps, sizes, offsets, counts) vary from message to message of one kind.
+_NUMBER = re.compile(r'[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?')
 
-    def __init__(self, logger, period: float):
+
+def content_class(message: str) -> str:
+    """A message with its numbers masked: what distinguishes one kind of problem."""
+    return _NUMBER.sub('#', message)
+
+
+class ThrottledWarnings:
+    """Warn at most once per period per key and content class, telling how many were hidden.
+
+    The content class is the message with its numbers masked, so a second, different problem
+    under the same key (camera, reason) is logged too, while the same problem with another
+    stamp or size is throttled. At most ``max_keys`` classes are remembered (the oldest are
+    forgotten) so that varied messages cannot grow memory.
+    """
+
+    def __init__(self, logger, period: float, max_keys: int = 512):
         """Wrap a logger; period is in seconds of the monotonic clock."""
         self.logger = logger
         self.period = float(period)
+        self.max_keys = int(max_keys)
         self._last: Dict[Hashable, float] = {}
         self._suppressed: Dict[Hashable, int] = {}
 
     def warn(self, key: Hashable, message: str, now: float) -> bool:
-        """Log message unless the same key was logged within the period; True if logged."""
-        last = self._last.get(key)
+        """Log message unless the same key and class were logged within the period."""
+        return self._log(self.logger.warning, key, message, now)
+
+    def info(self, key: Hashable, message: str, now: float) -> bool:
+        """Like warn, at info level (a recovery note that may repeat)."""
+        return self._log(self.logger.info, key, message, now)
+
+    def _log(self, write, key: Hashable, message: str, now: float) -> bool:
+        full_key = (key, content_class(message))
+        last = self._last.get(full_key)
         if last is not None and now - last < self.period:
-            self._suppressed[key] = self._suppressed.get(key, 0) + 1
+            self._suppressed[full_key] = self._suppressed.get(full_key, 0) + 1
             return False
-        suppressed = self._suppressed.pop(key, 0)
+        suppressed = self._suppressed.pop(full_key, 0)
         if suppressed:
             message += f' ({suppressed} similar in the last {now - last:.0f} s)'
-        self.logger.warning(message)
-        self._last[key] = now
+        write(message)
+        self._last.pop(full_key, None)
+        self._last[full_key] = now  # dicts keep insertion order: the oldest comes first
+        while len(self._last) > self.max_keys:
+            oldest = next(iter(self._last))
+            del self._last[oldest]
+            self._suppressed.pop(oldest, None)
         return True
 
 

@@ -507,15 +507,28 @@ class ClockOffsetMonitor:
     """
 
     def __init__(self, cameras: Sequence[Hashable], tolerance: float, window: int = 25,
-                 min_samples: int = 5):
-        """Create a monitor for the cameras; tolerance in seconds (0: off)."""
+                 min_samples: int = 5, jump_threshold: float = 1.0):
+        """Create a monitor for the cameras; tolerance and jump_threshold in seconds (0: off).
+
+        A sample more than jump_threshold off its camera's median is a time jump (bag loop,
+        a camera's clock stepping), which the synchroniser handles: that camera starts over.
+        """
         if not (math.isfinite(tolerance) and tolerance >= 0):
             raise ValueError(f'tolerance must be finite and >= 0, got {tolerance}')
         self.tolerance = float(tolerance)
         self.min_samples = int(min_samples)
+        self.jump_threshold = float(jump_threshold)
         self._samples = {c: deque(maxlen=int(window)) for c in cameras}
         self._offending = set()
         self.exceeded: Counter = Counter()   # camera -> times it left the tolerance
+        self.restarts: Counter = Counter()   # camera -> time jumps that restarted it
+
+    def reset(self, camera: Optional[Hashable] = None):
+        """Forget the samples of one camera, or of all (after a time jump or bag loop)."""
+        for cam in self._samples if camera is None else [camera]:
+            if cam in self._samples:
+                self._samples[cam].clear()
+                self._offending.discard(cam)
 
     def offsets(self) -> Dict[Hashable, float]:
         """Camera -> its median (arrival - stamp) minus the median over cameras (s)."""
@@ -532,7 +545,13 @@ class ClockOffsetMonitor:
         """Record one message; return an event when the camera leaves or re-enters tolerance."""
         if not self.tolerance or camera not in self._samples:
             return None
-        self._samples[camera].append(now - int(stamp_ns) / NANOSECONDS)
+        sample = now - int(stamp_ns) / NANOSECONDS
+        samples = self._samples[camera]
+        if self.jump_threshold and samples and \
+                abs(sample - sorted(samples)[len(samples) // 2]) > self.jump_threshold:
+            self.reset(camera)
+            self.restarts[camera] += 1
+        samples.append(sample)
         offset = self.offsets().get(camera)
         if offset is None:
             return None
