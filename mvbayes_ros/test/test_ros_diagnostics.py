@@ -75,7 +75,7 @@ def test_silent_and_dead_cameras_warn():
     assert by_name['mvbayes_tracker: tracking'].message.startswith('no frames yet; stalled')
     assert by_name['mvbayes_tracker: camera c'].message == 'silent: nothing received'
     assert by_name['mvbayes_tracker: camera b'].message == 'silent for 2.0 s'
-    assert by_name['mvbayes_tracker: camera a'].level == DiagnosticStatus.OK
+    assert by_name['mvbayes_tracker: camera a'].message == 'silent for 1.1 s'
 
 
 def healthy(diagnostics, start, count, cameras=('a', 'b', 'c'), frames=True):
