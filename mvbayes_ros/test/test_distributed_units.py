@@ -153,6 +153,7 @@ def test_tracker_node_warns_about_a_camera_whose_clock_is_off(tmp_path):
             log.append(('info', message))
 
     node.get_logger = Recorder
+    node.warnings.logger = Recorder()  # the node's throttled warnings
     published = []
     node.skeleton_pub.publish = published.append
     try:

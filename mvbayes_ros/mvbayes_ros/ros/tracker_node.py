@@ -73,14 +73,22 @@ class TrackerNode(Node):
         self._check_device(values)
         self.tracker = self._build_tracker(values)
 
+        # Partial frames become due without any message arriving: poll the synchroniser.
+        poll_period = min(0.05, max(0.005, values['sync_max_delay'] / 4.0))
         self.sync = StampSynchronizer(
             self.camera_names, slop=values['sync_slop'], queue_depth=values['sync_queue_depth'],
             max_delay=values['sync_max_delay'], camera_timeout=values['sync_camera_timeout'],
             jump_threshold=values['sync_jump_threshold'],
-            assume_ordered=values['sync_assume_ordered'])
+            assume_ordered=values['sync_assume_ordered'],
+            # Longer between two callbacks: the executor was busy with a frame, not deaf.
+            max_service_gap=max(0.25, 5.0 * poll_period))
         self.clock_offsets = ClockOffsetMonitor(self.camera_names,
-                                                values['clock_offset_tolerance'])
-        self.diagnostics = TrackerDiagnostics(self.camera_names, node_name=NODE_NAME)
+                                                values['clock_offset_tolerance'],
+                                                jump_threshold=values['sync_jump_threshold'])
+        self.diagnostics = TrackerDiagnostics(
+            self.camera_names, node_name=NODE_NAME,
+            silence_timeout=values['sync_camera_timeout'],
+            jump_threshold=values['sync_jump_threshold'])
         self.markers = SkeletonMarkers(self.confidence_threshold,
                                        lifetime=values['marker_lifetime'],
                                        labels=values['marker_labels'])
@@ -109,8 +117,6 @@ class TrackerNode(Node):
                     lambda msg, camera=camera: self._on_camera_info(camera, msg), qos))
         except InvalidTopicNameException as err:
             raise StartupError(f'invalid camera namespace: {err}') from err
-        # Partial frames become due without any message arriving: poll the synchroniser.
-        poll_period = min(0.05, max(0.005, values['sync_max_delay'] / 4.0))
         self.create_timer(poll_period, self._on_poll_timer)
         self.create_timer(values['diagnostics_period'], self._publish_diagnostics)
         self.get_logger().info(
@@ -152,13 +158,13 @@ class TrackerNode(Node):
 
     # -- inputs -------------------------------------------------------------------------------
 
-    def _reject(self, camera, reason: str, message: str, now: float):
-        self.diagnostics.record_rejected(camera, reason)
+    def _reject(self, camera, reason: str, message: str, now: float, counts_input=True):
+        self.diagnostics.record_rejected(camera, reason, now, counts_input=counts_input)
         self.warnings.warn((camera, reason), message, now)
 
     def _on_part_fields(self, camera: str, msg):
         now = time.monotonic()
-        self.diagnostics.record_input(camera, now)
+        self.diagnostics.record_input(camera, now, stamp_to_ns(msg.header.stamp))
         try:
             fields = part_fields_from_msg(msg)
         except InvalidMessage as err:
@@ -180,7 +186,7 @@ class TrackerNode(Node):
     def _on_image(self, camera: str, msg):
         from ..vision.images import decode_image, ImageError
         now = time.monotonic()
-        self.diagnostics.record_input(camera, now)
+        self.diagnostics.record_input(camera, now, stamp_to_ns(msg.header.stamp))
         index = self.camera_names.index(camera)
         try:
             image = decode_image(msg, self.part_network.spec.channel_order,
@@ -196,9 +202,9 @@ class TrackerNode(Node):
     def _check_clock_offset(self, camera: str, msg, now: float):
         event = self.clock_offsets.observe(camera, stamp_to_ns(msg.header.stamp), now)
         if event is not None and event.kind == 'clock_offset':
-            self.get_logger().warning(event.detail)
+            self.warnings.warn((camera, 'clock_offset'), event.detail, now)
         elif event is not None:
-            self.get_logger().info(event.detail)
+            self.warnings.info((camera, 'clock_offset_ok'), event.detail, now)
 
     def _on_camera_info(self, camera: str, msg):
         now = time.monotonic()
@@ -211,10 +217,11 @@ class TrackerNode(Node):
             warning = check_camera_info(msg, calibrated)
         except InvalidMessage as err:
             self._reject(camera, err.reason, f'camera {camera}: camera_info rejected: {err}',
-                         now)
+                         now, counts_input=False)
             return
         if warning:
-            self.diagnostics.record_rejected(camera, 'camera_info_mismatch')
+            self.diagnostics.record_rejected(camera, 'camera_info_mismatch', now,
+                                             counts_input=False)
             self.warnings.warn((camera, 'camera_info_mismatch'), warning, now)
 
     def _on_poll_timer(self):
@@ -223,14 +230,21 @@ class TrackerNode(Node):
     # -- tracking -----------------------------------------------------------------------------
 
     def _handle_sync_events(self):
+        now = time.monotonic()
         for event in self.sync.drain_events():
+            key = (event.camera, event.kind)
             if event.kind == 'time_jump':
-                self.get_logger().warning(event.detail + '; tracks reset')
+                # The cameras agree that time moved (bag loop): tracks and offsets start over.
+                self.warnings.warn(key, event.detail + '; tracks reset', now)
                 self.tracker.reset()
+                self.clock_offsets.reset()
+            elif event.kind == 'quarantined':
+                self.warnings.warn(key, event.detail, now)
+                self.clock_offsets.reset(event.camera)
             elif event.kind == 'camera_dead':
-                self.get_logger().warning(event.detail)
+                self.warnings.warn(key, event.detail, now)
             else:
-                self.get_logger().info(event.detail)
+                self.warnings.info(key, event.detail, now)
 
     def _handle(self, groups):
         self._handle_sync_events()
@@ -244,15 +258,16 @@ class TrackerNode(Node):
                       if c in group.messages and group.stamps_ns[c] == group.stamp_ns)
         stamp = group.messages[anchor][1]
         first_arrival = min(m[2] for m in group.messages.values())
+        began = time.monotonic()
         try:
             if self.part_network is not None:  # images -> part fields, one batched call
                 fields = self.part_network.fields_or_none(fields)
             estimates = self.tracker.step(FrameFields.stack(fields, stamp=group.stamp))
         except Exception as err:  # noqa: B902 - a bad frame must not stop the node
-            self.diagnostics.record_failed_frame()
+            now = time.monotonic()
+            self.diagnostics.record_failed_frame(now, busy=now - began)
             self.warnings.warn(('tracker', type(err).__name__),
-                               f'tracker failed on frame {group.stamp:.3f}: {err!r}',
-                               time.monotonic())
+                               f'tracker failed on frame {group.stamp:.3f}: {err!r}', now)
             return
         header = Header(stamp=stamp, frame_id=self.world_frame)
         message = skeleton_array_msg(estimates, header, self.confidence_threshold)
@@ -263,12 +278,14 @@ class TrackerNode(Node):
         now = time.monotonic()
         confirmed = sum(1 for s in message.skeletons if s.state != TrackedSkeleton.TENTATIVE)
         self.diagnostics.record_frame(now, now - first_arrival, len(estimates), confirmed,
-                                      group.missing)
+                                      group.missing, busy=now - began)
 
     def _publish_diagnostics(self):
-        self.diagnostics.set_sync_state(self.sync.stats.dropped, self.sync.dead_cameras)
+        now = time.monotonic()
+        self.diagnostics.set_sync_state(self.sync.stats.dropped, self.sync.dead_cameras,
+                                        self.sync.quarantined, self.sync.stats.time_jumps, now)
         stamp = self.get_clock().now().to_msg()
-        self.diagnostics_pub.publish(self.diagnostics.build(stamp, time.monotonic()))
+        self.diagnostics_pub.publish(self.diagnostics.build(stamp, now))
 
 
 def main(args=None):
