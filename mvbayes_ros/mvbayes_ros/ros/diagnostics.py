@@ -44,7 +44,8 @@ def _reasons(counter: Counter) -> str:
 class CadenceGaps:
     """Count messages missing from a camera's stamp cadence (lost before they reached us).
 
-    The cadence is the median of the recent stamp steps; a step of more than 1.5 periods (and
+    The cadence is the median of the recent stamp steps (so it follows a changed rate within
+    half the history); a step of more than 1.5 periods (and
     at most ``jump_threshold``: beyond that it is a time jump or an outage) counts the frames
     it skipped. A skipped stamp that arrives after all (reordering) is taken back.
     """
@@ -71,14 +72,14 @@ class CadenceGaps:
                 return -1
             return 0
         self._last = stamp_ns
+        missing = 0
         if len(self._steps) >= self.min_steps:
             period = sorted(self._steps)[len(self._steps) // 2]
             if step > 1.5 * period:
                 missing = int(round(step / period)) - 1
                 self.lost += missing
-                return missing
-        self._steps.append(step)
-        return 0
+        self._steps.append(step)  # every step: the cadence follows a changed rate
+        return missing
 
 
 class TrackerDiagnostics:
