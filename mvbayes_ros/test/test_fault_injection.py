@@ -461,7 +461,9 @@ def test_node_process_survives_unknown_topics_wrong_types_and_a_jumping_clock(sc
             wrong_type.publish(String(data='not part fields'))
             spin_for(executor, 0.06)
         spin_for(executor, 2.0)
-        assert process.poll() is None, 'node died during the run'
+        if process.poll() is not None:
+            output = process.communicate()[0]
+            pytest.fail('node died during the run:\n' + output[-3000:])
         output = stop_node(process)
     finally:
         output = kill_if_running(process, output)

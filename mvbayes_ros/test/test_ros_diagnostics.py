@@ -188,3 +188,48 @@ def test_stamp_gaps_count_lost_messages():
     diagnostics.record_input('a', 1.7, stamp_ns=0)
     diagnostics.record_input('a', 9.0, stamp_ns=5 * 1_000_000_000)
     assert diagnostics.lost('a') == 2
+
+
+class RecordingLogger:
+    def __init__(self):
+        self.messages = []
+
+    def warning(self, message):
+        self.messages.append(message)
+
+    def info(self, message):
+        self.messages.append('info: ' + message)
+
+
+def test_throttle_is_keyed_by_content_class():
+    from mvbayes_ros.ros.node_common import ThrottledWarnings
+    logger = RecordingLogger()
+    warnings = ThrottledWarnings(logger, period=5.0)
+    assert warnings.warn(('cam0', 'wrong_size'), 'confidence has 10 values, expected 20', 0.0)
+    # The same problem with other numbers is throttled ...
+    assert not warnings.warn(('cam0', 'wrong_size'), 'confidence has 11 values, expected 20', 1)
+    # ... a different problem under the same (camera, reason) is not.
+    assert warnings.warn(('cam0', 'wrong_size'), 'pafs has 7 values, expected 40', 2.0)
+    assert warnings.warn(('cam0', 'wrong_size'), 'confidence has 9 values, expected 20', 5.0)
+    assert logger.messages == ['confidence has 10 values, expected 20',
+                               'pafs has 7 values, expected 40',
+                               'confidence has 9 values, expected 20 (1 similar in the last 5 s)']
+    assert warnings.info(('cam0', 'ok'), 'back', 6.0) and logger.messages[-1] == 'info: back'
+
+
+def test_throttle_memory_is_bounded():
+    from mvbayes_ros.ros.node_common import ThrottledWarnings
+    warnings = ThrottledWarnings(RecordingLogger(), period=60.0, max_keys=8)
+    for i in range(100):
+        warnings.warn('key', f'problem {chr(65 + i % 26)}{chr(65 + i // 26)}', float(i))
+    assert len(warnings._last) == 8
+
+
+def test_throttle_logs_both_levels_through_an_rclpy_logger():
+    """rclpy refuses two severities from one call site: warn and info must not share one."""
+    from rclpy.logging import get_logger
+    from mvbayes_ros.ros.node_common import ThrottledWarnings
+    warnings = ThrottledWarnings(get_logger('mvbayes_throttle_test'), period=0.0)
+    for now in range(3):
+        assert warnings.warn('a', 'camera quarantined', float(now))
+        assert warnings.info('b', 'camera back', float(now))

@@ -48,13 +48,13 @@ class ThrottledWarnings:
 
     def warn(self, key: Hashable, message: str, now: float) -> bool:
         """Log message unless the same key and class were logged within the period."""
-        return self._log(self.logger.warning, key, message, now)
+        return self._log('warning', key, message, now)
 
     def info(self, key: Hashable, message: str, now: float) -> bool:
         """Like warn, at info level (a recovery note that may repeat)."""
-        return self._log(self.logger.info, key, message, now)
+        return self._log('info', key, message, now)
 
-    def _log(self, write, key: Hashable, message: str, now: float) -> bool:
+    def _log(self, level: str, key: Hashable, message: str, now: float) -> bool:
         full_key = (key, content_class(message))
         last = self._last.get(full_key)
         if last is not None and now - last < self.period:
@@ -63,7 +63,11 @@ class ThrottledWarnings:
         suppressed = self._suppressed.pop(full_key, 0)
         if suppressed:
             message += f' ({suppressed} similar in the last {now - last:.0f} s)'
-        write(message)
+        # Two call sites: rclpy's logger refuses one call site with two severities.
+        if level == 'info':
+            self.logger.info(message)
+        else:
+            self.logger.warning(message)
         self._last.pop(full_key, None)
         self._last[full_key] = now  # dicts keep insertion order: the oldest comes first
         while len(self._last) > self.max_keys:
