@@ -438,3 +438,25 @@ def test_clock_offset_monitor_restarts_on_a_bag_loop():
     # reset() forgets everything (the node calls it on a time jump).
     monitor.reset()
     assert monitor.offsets() == {}
+
+
+def test_rig_wide_skip_ahead_is_followed_without_a_reset():
+    sync = make(announce_delay=0.2)
+    groups = run_rig(sync, 30, lambda cam, k: k * PERIOD)
+    # Every camera's stamps skip 5 s ahead at once (a recording paused and resumed).
+    groups += run_rig(sync, 30, lambda cam, k: k * PERIOD + 5.0, start=30)
+    assert sync.stats.time_jumps == 0
+    assert [e.kind for e in sync.drain_events()] == ['time_skip']
+    # The first camera's skipped frame waited in quarantine and was then tracked with the rest.
+    assert [g.stamp_ns for g in groups] == [ns(k * PERIOD + (5.0 if k >= 30 else 0.0))
+                                            for k in range(60)]
+    assert all(g.complete for g in groups)
+
+
+def test_slow_caller_sees_stamps_advance_in_real_time_without_events():
+    sync = make(max_service_gap=0.05, camera_timeout=0.5)
+    groups = run_rig(sync, 20, lambda cam, k: k * PERIOD)
+    # The caller is busy for 5 s; the cameras' next frames are 5 s later, stamps too.
+    groups += run_rig(sync, 20, lambda cam, k: k * PERIOD, start=145)
+    assert len(groups) == 40 and all(g.complete for g in groups)
+    assert sync.drain_events() == [] and sync.stats.quarantines == {}

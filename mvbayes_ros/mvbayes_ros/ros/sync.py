@@ -22,9 +22,11 @@ tracked without it, and once it has disagreed for ``announce_delay`` seconds a
 ``quarantined`` event says so. It leaves quarantine (``quarantine_ended``) after
 ``release_after`` consecutive agreeing messages, so a camera alternating between two clocks
 stays out instead of flapping. Only when a majority of the live cameras move to the same new
-clock together (a bag loop, a rig-wide clock step) is the synchroniser reset (``time_jump``):
+clock together does it follow them: back in time (a bag loop) it resets (``time_jump``):
 pending groups are dropped, the held messages of the cameras that jumped start the new
-timeline, and the cameras still on the old one are not waited for with their old stamps.
+timeline, and the cameras still on the old one are not waited for with their old stamps; ahead
+(a rig-wide skip, or a node too slow for a fast replay) it takes the new stamps without a reset
+(``time_skip``).
 
 Arrival times (``now``) come from the caller's monotonic clock, which keeps the class
 deterministic and testable. With ``max_service_gap`` a longer gap between two calls counts as
@@ -70,7 +72,8 @@ class SyncGroup:
 class SyncEvent:
     """Something the owner should log once (not per frame)."""
 
-    # 'time_jump' | 'camera_dead' | 'camera_alive' | 'quarantined' | 'quarantine_ended'
+    # 'time_jump' | 'time_skip' | 'camera_dead' | 'camera_alive' | 'quarantined' |
+    # 'quarantine_ended'
     # (and the ClockOffsetMonitor's 'clock_offset' | 'clock_offset_ok')
     kind: str
     camera: Optional[Hashable]
@@ -172,6 +175,7 @@ class StampSynchronizer:
         self.stats = SyncStats()
         self._queues = {cam: deque() for cam in self.cameras}
         self._last_arrival: Dict[Hashable, Optional[float]] = {c: None for c in self.cameras}
+        self._last_raw_arrival: Dict[Hashable, float] = {c: 0.0 for c in self.cameras}
         self._last_stamp: Dict[Hashable, Optional[int]] = {c: None for c in self.cameras}
         self._last_emitted: Dict[Hashable, Optional[int]] = {c: None for c in self.cameras}
         self._dead = set()
@@ -181,6 +185,7 @@ class StampSynchronizer:
         self._horizon_ns: Optional[int] = None  # window end of the last emitted group
         self._start: Optional[float] = None  # arrival time of the first message
         self._last_call: Optional[float] = None
+        self._raw_now = 0.0
         self._unheard = 0.0  # caller-busy time taken out of the arrival clock
         self._events: List[SyncEvent] = []
 
@@ -213,7 +218,7 @@ class StampSynchronizer:
                 return self._poll(now)
         elif not agrees:
             if self._moves_majority(camera, stamp_ns, now):
-                self._time_jump(camera, stamp_ns, now, {camera: [pending]})
+                self._follow_majority(camera, stamp_ns, now, [pending])
             else:
                 self._start_quarantine(camera, pending, now)
             return self._poll(now)
@@ -252,7 +257,7 @@ class StampSynchronizer:
             gap = now - self._last_call
             if gap > self.max_service_gap:
                 self._unheard += gap - self.max_service_gap
-        self._last_call = now
+        self._last_call = self._raw_now = now
         return now - self._unheard
 
     def _reference_cameras(self, camera) -> List[Hashable]:
@@ -261,9 +266,12 @@ class StampSynchronizer:
                 and c not in self._quarantine and c not in self._dead
                 and c not in self._awaiting_jump]
 
-    def _near(self, stamp_ns: int, reference_ns: int, arrival: float, now: float) -> bool:
-        """Whether a stamp is on the clock of reference_ns, seen at arrival."""
-        ahead = self.jump_threshold_ns + int(max(0.0, now - arrival) * NANOSECONDS)
+    def _near(self, stamp_ns: int, reference_ns: int, camera) -> bool:
+        """Whether a stamp is on the clock of reference_ns, the latest stamp of camera."""
+        # Stamps move on while nobody listens too: the real time since that camera's message
+        # (not the listening time) widens the bound ahead.
+        elapsed = max(0.0, self._raw_now - self._last_raw_arrival[camera])
+        ahead = self.jump_threshold_ns + int(elapsed * NANOSECONDS)
         return reference_ns - self.jump_threshold_ns <= stamp_ns <= reference_ns + ahead
 
     def _agrees(self, camera, stamp_ns: int, now: float) -> bool:
@@ -273,9 +281,8 @@ class StampSynchronizer:
             if camera in self._quarantine:
                 return False  # nothing to agree with: only a majority can release it
             last = self._last_stamp[camera]
-            return last is None or self._near(stamp_ns, last, self._last_arrival[camera], now)
-        votes = sum(self._near(stamp_ns, self._last_stamp[c], self._last_arrival[c], now)
-                    for c in references)
+            return last is None or self._near(stamp_ns, last, camera)
+        votes = sum(self._near(stamp_ns, self._last_stamp[c], c) for c in references)
         return 2 * votes >= len(references)
 
     def _moves_majority(self, camera, stamp_ns: int, now: float) -> bool:
@@ -283,7 +290,7 @@ class StampSynchronizer:
         live = [c for c in self.cameras if c not in self._dead]
         same_clock = 1 + sum(
             1 for c, q in self._quarantine.items() if c != camera and c not in self._dead
-            and self._near(stamp_ns, q.stamp_ns, self._last_arrival[c], now))
+            and self._near(stamp_ns, q.stamp_ns, c))
         return 2 * same_clock > len(live)
 
     def _reference_stamp(self, camera) -> Optional[int]:
@@ -326,7 +333,7 @@ class StampSynchronizer:
             quarantine.agreeing = 0
             self._hold(quarantine, pending)
             if self._moves_majority(camera, pending.stamp_ns, now):
-                self._time_jump(camera, pending.stamp_ns, now, {})
+                self._follow_majority(camera, pending.stamp_ns, now, [])
             return False
         quarantine.agreeing += 1
         if quarantine.agreeing < self.release_after:
@@ -343,15 +350,49 @@ class StampSynchronizer:
                 'messages dropped while quarantined)'))
         return True
 
-    def _time_jump(self, camera, stamp_ns: int, now: float, extra: Dict[Hashable, list]):
-        """Reset onto the clock that most cameras moved to; their held messages start it."""
-        old = self._reference_stamp(camera)
-        jumped = {camera: list(extra.get(camera, []))}
+    def _movers(self, camera, stamp_ns: int, extra: list) -> Dict[Hashable, list]:
+        """Release the cameras on the clock of stamp_ns; camera -> its held messages."""
+        movers = {camera: list(extra)}
         for cam, quarantine in list(self._quarantine.items()):
             if cam == camera or (cam not in self._dead and self._near(
-                    stamp_ns, quarantine.stamp_ns, self._last_arrival[cam], now)):
+                    stamp_ns, quarantine.stamp_ns, cam)):
                 del self._quarantine[cam]
-                jumped.setdefault(cam, []).extend(quarantine.held)
+                movers.setdefault(cam, []).extend(quarantine.held)
+        return movers
+
+    def _adopt(self, movers: Dict[Hashable, list], stamp_ns: int):
+        """Queue the movers' held messages that are on the new clock."""
+        for cam, held in movers.items():
+            self._last_stamp[cam] = None
+            for pending in sorted(held, key=lambda p: p.stamp_ns):
+                lo = stamp_ns - self.jump_threshold_ns
+                if lo <= pending.stamp_ns <= stamp_ns + self.jump_threshold_ns:
+                    self._accept(cam, pending)
+                else:
+                    self.stats.dropped['quarantined'] += 1
+
+    def _follow_majority(self, camera, stamp_ns: int, now: float, extra: list):
+        """Most live cameras moved to a new clock: back in time is a reset, ahead is not.
+
+        Ahead (a rig-wide skip, or a node too slow to keep up with a fast replay) needs no
+        reset: older frames still pending are emitted first, the tracks carry on.
+        """
+        old = self._reference_stamp(camera)
+        if old is not None and stamp_ns < old:
+            self._time_jump(camera, stamp_ns, now, extra)
+            return
+        movers = self._movers(camera, stamp_ns, extra)
+        self._adopt(movers, stamp_ns)
+        names = ', '.join(str(c) for c in self.cameras if c in movers)
+        skip = '' if old is None else f' {(stamp_ns - old) / NANOSECONDS:.3f} s'
+        self._events.append(SyncEvent(
+            'time_skip', camera, f'header stamps moved ahead{skip} on {len(movers)} of '
+            f'{len(self.cameras)} cameras ({names}); following them'))
+
+    def _time_jump(self, camera, stamp_ns: int, now: float, extra: list):
+        """Reset onto the clock that most cameras moved to; their held messages start it."""
+        old = self._reference_stamp(camera)
+        jumped = self._movers(camera, stamp_ns, extra)
         dropped = sum(len(q) for q in self._queues.values())
         self.stats.dropped['reset'] += dropped
         self.stats.time_jumps += 1
@@ -363,19 +404,9 @@ class StampSynchronizer:
         self._awaiting_jump = {c: now for c in self.cameras if c not in jumped
                                and self._last_stamp[c] is not None
                                and c not in self._quarantine}
-        for cam, held in jumped.items():
-            self._last_stamp[cam] = None
-            for pending in sorted(held, key=lambda p: p.stamp_ns):
-                lo = stamp_ns - self.jump_threshold_ns
-                if lo <= pending.stamp_ns <= stamp_ns + self.jump_threshold_ns:
-                    self._accept(cam, pending)
-                else:
-                    self.stats.dropped['quarantined'] += 1
-        if old is None:
-            moved = 'moved'
-        else:
-            moved = (f'jumped {"back" if stamp_ns < old else "forward"} '
-                     f'{abs(stamp_ns - old) / NANOSECONDS:.3f} s')
+        self._adopt(jumped, stamp_ns)
+        moved = 'moved' if old is None else \
+            f'jumped back {abs(stamp_ns - old) / NANOSECONDS:.3f} s'
         names = ', '.join(str(c) for c in self.cameras if c in jumped)
         self._events.append(SyncEvent(
             'time_jump', camera,
@@ -430,6 +461,7 @@ class StampSynchronizer:
 
     def _mark_alive(self, camera, now: float):
         self._last_arrival[camera] = now
+        self._last_raw_arrival[camera] = self._raw_now
         if camera in self._dead:
             self._dead.discard(camera)
             self._events.append(SyncEvent('camera_alive', camera,
