@@ -11,9 +11,11 @@ which listens to /mvbayes/skeletons and /diagnostics and samples the node's resi
 first skeletons the node publishes (start-up, loading the models, is not part of it).
 
 Every bag loop restarts the stamps, so the node's synchroniser resets and the tracks start
-over: per loop the report gives the frames the replay sent, the frames the node received (the
-fewest over the cameras), tracked and published, the frames that failed, the messages dropped,
-and the confirmed track IDs (new ones every loop: IDs are never reused). Over the run: memory
+over: per loop (from the replay's frame markers on /dataset/frame) the report gives the frames
+the replay sent, the messages the node received (the fewest over the cameras), the frames it
+tracked and this process received, the frames that failed, the messages dropped, and the
+confirmed track IDs (new ones every loop: IDs are never reused). Answers are counted in the loop
+being played when they arrive. Over the run: memory
 at the start (after the first loop), its maximum, at the end and its growth (least squares over
 the second half, MB/min), and how often each diagnostics status was not OK. Counters of the
 node come from its diagnostics (every 0.5 s), so a loop's share is exact to about one period.
@@ -33,11 +35,12 @@ import numpy as np
 
 from . import benchmark_datasets as datasets
 from .benchmark_datasets import config_dir
+from ..data import bags
 from .shelf_benchmark import (_child_env, _stop, _tail, dds_profile_env, node_parameter_args,
                               parse_param, write_dataset_parameters)
 
 DIAGNOSTICS_PERIOD = 0.5
-LOOP_JUMP = 1.0  # s: a skeleton stamp this much older than the last one starts a new loop
+LOOP_JUMP = 1.0  # s: a frame stamp this much older than the last one starts a new loop
 
 
 def rss_mb(pid: int) -> Optional[float]:
@@ -69,27 +72,37 @@ class Listener:
         from diagnostic_msgs.msg import DiagnosticArray
         from mvbayes_msgs.msg import TrackedSkeletonArray
         from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from std_msgs.msg import Header
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         node.create_subscription(TrackedSkeletonArray, '/mvbayes/skeletons', self._on_skeletons,
                                  qos)
         node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
+        # The replay's frame markers: what it sent, and where each bag loop starts.
+        node.create_subscription(Header, bags.FRAME_TOPIC, self._on_frame, qos)
         self.loops: List[Dict] = []
+        self.published = 0
         self._last_stamp = None
         self.diagnostics: Dict[str, Dict[str, str]] = {}
         self.not_ok: Dict[str, Dict[str, int]] = {}   # status -> {level: count}
         self.messages: Dict[str, str] = {}            # status -> last non-OK message
 
     def _new_loop(self):
-        self.loops.append({'loop': len(self.loops), 'published': 0, 'with_tracks': 0,
-                           'confirmed_ids': set(), 'started': time.monotonic(),
-                           'counters_at_start': self.counters()})
+        self.loops.append({'loop': len(self.loops), 'sent': 0, 'published': 0,
+                           'with_tracks': 0, 'confirmed_ids': set(),
+                           'started': time.monotonic(), 'counters_at_start': self.counters()})
 
-    def _on_skeletons(self, msg):
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    def _on_frame(self, header):
+        stamp = header.stamp.sec + header.stamp.nanosec * 1e-9
         if self._last_stamp is None or stamp < self._last_stamp - LOOP_JUMP:
             self._new_loop()
         self._last_stamp = stamp
-        loop = self.loops[-1]
+        self.loops[-1]['sent'] += 1
+
+    def _on_skeletons(self, msg):
+        self.published += 1
+        if not self.loops:
+            return
+        loop = self.loops[-1]  # the loop being played when the answer came
         loop['published'] += 1
         confirmed = [s.track_id for s in msg.skeletons if s.state == s.CONFIRMED]
         loop['with_tracks'] += bool(confirmed)
@@ -119,7 +132,7 @@ class Listener:
                 'dropped': int(tracking.get('dropped_messages', 0)),
                 'time_jumps': int(tracking.get('time_jumps', 0))}
 
-    def loop_rows(self, frames_per_loop: int) -> List[Dict]:
+    def loop_rows(self) -> List[Dict]:
         """Per finished-or-current loop: sent, received, tracked, published, IDs."""
         rows = []
         for i, loop in enumerate(self.loops):
@@ -127,7 +140,7 @@ class Listener:
             end = self.loops[i + 1]['counters_at_start'] if i + 1 < len(self.loops) \
                 else self.counters()
             delta = {k: end[k] - start[k] for k in start}
-            rows.append({'loop': i, 'sent': frames_per_loop, 'received': delta['received'],
+            rows.append({'loop': i, 'sent': loop['sent'], 'received': delta['received'],
                          'tracked': delta['tracked'], 'published': loop['published'],
                          'with_tracks': loop['with_tracks'], 'failed': delta['failed'],
                          'dropped_messages': delta['dropped'],
@@ -215,7 +228,7 @@ def run(args) -> Dict:
                 raise RuntimeError(f'{name} exited with {child.returncode}:\n{_tail(log)}')
     try:
         started = time.monotonic()
-        while not listener.loops:  # start-up: the clock starts with the first skeletons
+        while not listener.published:  # start-up: the clock starts with the first skeletons
             check_children()
             if time.monotonic() - started > args.startup_timeout:
                 raise RuntimeError(f'no skeletons within {args.startup_timeout:g} s of start')
@@ -248,7 +261,7 @@ def run(args) -> Dict:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
-    rows = listener.loop_rows(len(dataset.frames))
+    rows = listener.loop_rows()
     # Memory 'first': once the first loop is through (models loaded, buffers warm).
     warm = listener.loops[1]['started'] - began if len(listener.loops) > 1 else 0.0
     record_startup = round(began - started, 2)
@@ -263,8 +276,8 @@ def run(args) -> Dict:
             'end_mb': samples[-1][1] if samples else None,
             'growth_mb_per_min_second_half': round(growth_mb_per_min(samples), 3)},
         'loops': rows,
-        'totals': dict(listener.counters(), published=sum(r['published'] for r in rows),
-                       loops=len(rows), sent=len(rows) * len(dataset.frames)),
+        'totals': dict(listener.counters(), published=listener.published, loops=len(rows),
+                       sent=sum(r['sent'] for r in rows)),
         'diagnostics_not_ok': listener.not_ok,
         'diagnostics_last_not_ok_message': listener.messages,
         'tracker_exit_code': tracker.returncode,
