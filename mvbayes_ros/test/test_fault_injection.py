@@ -50,7 +50,7 @@ OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.E
 
 @pytest.fixture(scope='module')
 def scene(tmp_path_factory):
-    """The scene's rig, calibration file and per-frame, per-camera part-field messages."""
+    """Render the scene: names, calibration file, per-frame, per-camera part-field messages."""
     tmp = tmp_path_factory.mktemp('faults')
     rig = make_ring_rig(3, image_size=IMAGE_SIZE)
     synthetic = SyntheticScene(rig, SceneConfig(num_people=2, num_frames=NUM_FRAMES, fps=FPS),
@@ -174,11 +174,6 @@ class Harness:
     def frame_stamps(self):
         return [round(stamp_of(m) * FPS) for m in self.skeletons]
 
-    def confirmed_ids(self, first_frame: int):
-        """Confirmed track IDs of every published array stamped at frame >= first_frame."""
-        return [sorted(s.track_id for s in m.skeletons if s.state == TrackedSkeleton.CONFIRMED)
-                for m in self.skeletons if stamp_of(m) * FPS >= first_frame - 1e-6]
-
 
 @pytest.fixture
 def harness(scene, monkeypatch):
@@ -208,7 +203,7 @@ def levels(status) -> dict:
 
 
 def not_ok(status) -> dict:
-    """The statuses that are not OK, name -> message (empty: everything is OK)."""
+    """Return the statuses that are not OK, name -> message (empty: everything is OK)."""
     return {name: message for name, (level, message, _) in status.items() if level != OK}
 
 

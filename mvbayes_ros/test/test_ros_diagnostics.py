@@ -226,7 +226,7 @@ def test_throttle_memory_is_bounded():
 
 
 def test_throttle_logs_both_levels_through_an_rclpy_logger():
-    """rclpy refuses two severities from one call site: warn and info must not share one."""
+    """Log both levels: rclpy refuses two severities from one call site."""
     from rclpy.logging import get_logger
     from mvbayes_ros.ros.node_common import ThrottledWarnings
     warnings = ThrottledWarnings(get_logger('mvbayes_throttle_test'), period=0.0)

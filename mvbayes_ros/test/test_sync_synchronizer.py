@@ -415,7 +415,7 @@ def test_no_camera_is_declared_dead_before_any_message():
 
 
 def replay_loops(monitor, loops=4, frames=150, rate=2.0):
-    """A single-clock bag of 3 cameras looped at `rate`; camera c lags a frame; return events."""
+    """Loop a single-clock bag of 3 cameras at `rate` (c lags a frame); return the events."""
     events = []
     lag = {'a': 0.0, 'b': 0.004, 'c': 0.02}
     for loop in range(loops):

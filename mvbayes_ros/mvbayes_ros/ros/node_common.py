@@ -25,7 +25,7 @@ _NUMBER = re.compile(r'[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?')
 
 
 def content_class(message: str) -> str:
-    """A message with its numbers masked: what distinguishes one kind of problem."""
+    """Return the message with its numbers masked: what tells one kind of problem."""
     return _NUMBER.sub('#', message)
 
 

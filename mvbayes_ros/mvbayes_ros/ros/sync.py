@@ -42,7 +42,7 @@ group's window).
 from collections import Counter, deque
 from dataclasses import dataclass, field
 import math
-from typing import Any, Dict, Hashable, Iterable, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Hashable, List, Optional, Sequence, Tuple
 
 NANOSECONDS = 1_000_000_000
 

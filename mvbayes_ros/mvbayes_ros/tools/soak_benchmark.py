@@ -35,9 +35,9 @@ import numpy as np
 
 from . import benchmark_datasets as datasets
 from .benchmark_datasets import config_dir
-from ..data import bags
 from .shelf_benchmark import (_child_env, _stop, _tail, dds_profile_env, node_parameter_args,
                               parse_param, write_dataset_parameters)
+from ..data import bags
 
 DIAGNOSTICS_PERIOD = 0.5
 LOOP_JUMP = 1.0  # s: a frame stamp this much older than the last one starts a new loop
@@ -122,7 +122,7 @@ class Listener:
                 self.messages[name] = status.message
 
     def counters(self) -> Dict[str, int]:
-        """The node's cumulative counters from its latest diagnostics."""
+        """Return the node's cumulative counters from its latest diagnostics."""
         tracking = self.diagnostics.get('tracking', {})
         received = [int(v.get('received', 0)) for k, v in self.diagnostics.items()
                     if k.startswith('camera ')]
@@ -181,8 +181,9 @@ def start_pipeline(args, workdir: Path, bag: Path, dataset, env):
     tracker_cmd = [python, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args']
     for path in [config_dir() / 'default.yaml'] + list(dataset.params_files) + [parameters]:
         tracker_cmd += ['--params-file', str(path)]
+    reliability = 'best_effort' if args.best_effort else 'reliable'
     tracker_cmd += ['-p', f'seed:={args.seed}', '-p', f'diagnostics_period:={DIAGNOSTICS_PERIOD}',
-                    '-p', f"qos_reliability:={'best_effort' if args.best_effort else 'reliable'}"]
+                    '-p', f'qos_reliability:={reliability}']
     tracker_cmd += node_parameter_args(dict(parse_param(p) for p in args.param))
     end = (dataset.frames[-1] - dataset.frames[0] + 0.5) / dataset.frame_rate
     replay_cmd = [python, '-m', 'mvbayes_ros.ros.replay', str(bag), '--rate', str(args.rate),
@@ -262,16 +263,13 @@ def run(args) -> Dict:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
     rows = listener.loop_rows()
-    # Memory 'first': once the first loop is through (models loaded, buffers warm).
-    warm = listener.loops[1]['started'] - began if len(listener.loops) > 1 else 0.0
-    record_startup = round(began - started, 2)
-    after_first = [s for s in samples if s[0] >= warm] or samples
     record = {
-        'duration_s': args.duration, 'startup_s': record_startup, 'rate': args.rate, 'frames_per_loop': len(dataset.frames),
+        'duration_s': args.duration, 'startup_s': round(began - started, 2), 'rate': args.rate,
+        'frames_per_loop': len(dataset.frames),
         'best_effort': bool(args.best_effort), 'params': args.param,
         'rss_mb': samples,
         'rss_summary': {
-            'first_mb': after_first[0][1] if after_first else None,
+            'first_mb': samples[0][1] if samples else None,  # at the first skeletons
             'max_mb': max(s[1] for s in samples) if samples else None,
             'end_mb': samples[-1][1] if samples else None,
             'growth_mb_per_min_second_half': round(growth_mb_per_min(samples), 3)},
@@ -298,8 +296,8 @@ def summary(record: Dict) -> str:
                      + ('' if row['complete'] else '  (cut off)'))
     rss = record['rss_summary']
     totals = record['totals']
-    lines.append(f"memory (tracker RSS): first {rss['first_mb']} MB, max {rss['max_mb']} MB, "
-                 f"end {rss['end_mb']} MB, growth over the second half "
+    lines.append(f"memory (tracker RSS): at the first skeletons {rss['first_mb']} MB, "
+                 f"max {rss['max_mb']} MB, end {rss['end_mb']} MB, growth over the second half "
                  f"{rss['growth_mb_per_min_second_half']:+.2f} MB/min")
     lines.append(f"totals: {totals['loops']} loops, {totals['sent']} frames sent, "
                  f"{totals['tracked']} tracked, {totals['published']} published, "
