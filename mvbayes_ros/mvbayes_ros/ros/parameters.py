@@ -54,8 +54,9 @@ NODE_PARAMETERS: Tuple[ParameterSpec, ...] = (
                   'A camera silent this long (s) is considered dead and not waited for.',
                   value_range=(0.01, 3600.0)),
     ParameterSpec('sync_jump_threshold', P.PARAMETER_DOUBLE, 1.0,
-                  'A stamp this much (s) older than the previous one is a time jump (bag '
-                  'loop): the synchroniser and the tracks are reset.',
+                  "A camera whose stamps are this far (s) from the other cameras' is "
+                  'quarantined; when most cameras jump back together (bag loop) the '
+                  'synchroniser and the tracks are reset.',
                   value_range=(0.01, 3600.0)),
     ParameterSpec('sync_assume_ordered', P.PARAMETER_BOOL, True,
                   'Each camera delivers in stamp order: do not wait for a camera that already '
