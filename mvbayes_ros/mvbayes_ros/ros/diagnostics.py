@@ -143,6 +143,11 @@ class TrackerDiagnostics:
             self._start = now
         self._latest = max(self._latest, now)
 
+    @property
+    def busy_seconds(self) -> float:
+        """Seconds the node spent processing frames so far (it listened to nothing then)."""
+        return self._busy
+
     def lost(self, camera: Hashable) -> int:
         """Messages of a camera missing from its stamp cadence (an estimate)."""
         return self._cadence[camera].lost

@@ -200,7 +200,10 @@ class TrackerNode(Node):
         self._handle(groups)
 
     def _check_clock_offset(self, camera: str, msg, now: float):
-        event = self.clock_offsets.observe(camera, stamp_to_ns(msg.header.stamp), now)
+        # Arrival on the listening clock: a message that waited while a frame was processed
+        # did not come late from its camera.
+        listening = now - self.diagnostics.busy_seconds
+        event = self.clock_offsets.observe(camera, stamp_to_ns(msg.header.stamp), listening)
         if event is not None and event.kind == 'clock_offset':
             self.warnings.warn((camera, 'clock_offset'), event.detail, now)
         elif event is not None:
