@@ -61,7 +61,7 @@ setup(
     license='MIT',
     entry_points={
         'console_scripts': [
-            'tracker = mvbayes_ros.ros.tracker_node:main',
+            'tracker = mvbayes_ros.ros.startup:tracker_main',
             'replay = mvbayes_ros.ros.replay:main',
             'record = mvbayes_ros.ros.exporter:main',
             'shelf_benchmark = mvbayes_ros.tools.shelf_benchmark:main',
@@ -71,7 +71,7 @@ setup(
             'convert_dataset = mvbayes_ros.tools.convert_dataset:main',
             'tracking_benchmark = mvbayes_ros.tools.tracking_benchmark:main',
             'part_network_benchmark = mvbayes_ros.tools.part_network_benchmark:main',
-            'part_fields = mvbayes_ros.ros.part_fields_node:main',
+            'part_fields = mvbayes_ros.ros.startup:part_fields_main',
             'part_fields_bandwidth = mvbayes_ros.tools.part_fields_bandwidth:main',
         ],
     },

@@ -1,7 +1,7 @@
 # The Campus dataset (3 cameras "0".."2", 360 x 288, 25 Hz, VoxelPose calibration layout, which
 # has no image size). Topics /cam0/part_fields ... /cam2/part_fields and /camN/camera_info.
 #   tracker --ros-args --params-file config/default.yaml --params-file config/campus.yaml
-mvbayes_tracker:
+/**:
   ros__parameters:
     cameras: ['0', '1', '2']
     camera_namespaces: ['cam0', 'cam1', 'cam2']

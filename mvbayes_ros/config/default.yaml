@@ -1,13 +1,17 @@
-# Default parameters of the mvbayes_tracker node (every parameter, with its default value).
+# Default parameters of the tracker node (every parameter, with its default value). Keyed
+# '/**' so that the file applies whatever the node is named (-r __node:=) or namespaced.
+# Display parameters (confidence_threshold, marker_*, diagnostics_period,
+# warning_throttle_period) can be changed while the node runs; the others are read-only.
 #   tracker --ros-args --params-file config/default.yaml -p cameras:="['left', 'right']" \
 #       -p calibration_file:=/path/to/calibration.json
-# Camera inputs are /<namespace>/part_fields (mvbayes_msgs/PartFields) and
-# /<namespace>/camera_info (sensor_msgs/CameraInfo); the namespace of a camera is its
+# Camera inputs are <namespace>/part_fields (mvbayes_msgs/PartFields) and
+# <namespace>/camera_info (sensor_msgs/CameraInfo), resolved in the node's namespace (/cam0/...
+# at the root, /robot1/cam0/... with -r __ns:=/robot1); the namespace of a camera is its
 # calibration name made a valid ROS name (mvbayes_ros.ros.conversions.camera_namespace:
 # "0" -> "cam0", "Camera 1" -> "Camera_1") unless camera_namespaces gives one per camera.
 # A relative calibration_file is looked up in the working directory, then in the package's
 # share directory.
-mvbayes_tracker:
+/**:
   ros__parameters:
     # cameras: required, e.g. ['0', '1', '2'] (names as in the calibration file)
     # calibration_file: required
@@ -31,6 +35,11 @@ mvbayes_tracker:
     marker_labels: true
     diagnostics_period: 1.0
     warning_throttle_period: 5.0
+    # TF (docs/frames.md): camera optical frames in world_frame on /tf_static.
+    publish_tf: true
+    # camera_frames: ['cam0_optical_frame', ...]  (unset: <camera namespace>_optical_frame)
+    world_parent_frame: ''
+    world_pose: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
     motion_model: gru
     motion_model_path: ''
     gaussian_motion_std: 0.02

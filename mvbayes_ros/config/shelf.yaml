@@ -2,7 +2,7 @@
 # convert_dataset: topics /cam0/part_fields ... /cam4/part_fields and /camN/camera_info.
 # Use with default.yaml for the remaining parameters:
 #   tracker --ros-args --params-file config/default.yaml --params-file config/shelf.yaml
-mvbayes_tracker:
+/**:
   ros__parameters:
     cameras: ['0', '1', '2', '3', '4']
     camera_namespaces: ['cam0', 'cam1', 'cam2', 'cam3', 'cam4']

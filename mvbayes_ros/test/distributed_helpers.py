@@ -152,7 +152,7 @@ class Player:
         self.skeletons = []
         self.diagnostics = []
         self.fields = {n: [] for n in scene.namespaces}
-        self.node.create_subscription(TrackedSkeletonArray, '/mvbayes/skeletons',
+        self.node.create_subscription(TrackedSkeletonArray, '/skeletons',
                                       self.skeletons.append, qos)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
                                       qos)

@@ -55,7 +55,7 @@ def wait_for_node(player, executor, process: subprocess.Popen, publishers, timeo
         assert process.poll() is None, 'node exited: ' + process.stdout.read()
         assert time.monotonic() < deadline, 'node subscriptions not discovered in time'
         spin_for(executor, 0.1)
-    while player.count_publishers('/mvbayes/skeletons') == 0:
+    while player.count_publishers('/skeletons') == 0:
         assert time.monotonic() < deadline, 'node publisher not discovered in time'
         spin_for(executor, 0.1)
     spin_for(executor, 0.5)  # let the node's subscriptions match ours

@@ -15,7 +15,7 @@ pytest.importorskip('mvbayes_msgs.msg', reason='needs the colcon-built mvbayes_m
                     '(source scripts/env.sh)')
 
 PACKAGE_SOURCE_DIR = Path(__file__).resolve().parents[1]
-TOPIC = '/mvbayes/skeletons'
+TOPIC = '/skeletons'
 
 
 def _env():

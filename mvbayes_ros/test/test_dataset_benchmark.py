@@ -120,6 +120,6 @@ def test_in_process_reads_the_dataset_parameter_files(tmp_path):
     assert campus == {'epipolar_threshold_px': 8.0, 'reprojection_threshold_px': 8.0,
                       'subtraction_radius_px': 6.0, 'own_limb_margin': 0.06}
     path = tmp_path / 'mine.yaml'
-    path.write_text('mvbayes_tracker:\n  ros__parameters:\n    sync_slop: 0.02\n'
+    path.write_text('/**:\n  ros__parameters:\n    sync_slop: 0.02\n'
                     '    motion_model: gaussian\n    tracker.num_samples: 50\n')
     assert yaml_tracker_params(path) == {'motion_model': 'gaussian', 'num_samples': 50}

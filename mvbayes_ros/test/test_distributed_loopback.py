@@ -42,7 +42,7 @@ def run(tmp_path_factory):
             lambda: all(p.get_subscription_count() for p in player.image_pubs)
             and all(node.count_publishers(f'/{n}/part_fields') for n in scene.namespaces)
             and all(node.count_subscribers(f'/{n}/part_fields') >= 2 for n in scene.namespaces)
-            and node.count_publishers('/mvbayes/skeletons'),
+            and node.count_publishers('/skeletons'),
             STARTUP_TIMEOUT_S, 'producers and tracker to be discovered', children)
         player.spin_for(0.5)
 

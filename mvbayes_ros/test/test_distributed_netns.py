@@ -167,7 +167,7 @@ def play(workdir: str, out: str, tracker_netns: str, tracker_interface: str):
         player.wait_until(
             lambda: all(p.get_subscription_count() for p in player.image_pubs)
             and all(node.count_subscribers(f'/{n}/part_fields') >= 2 for n in scene.namespaces)
-            and node.count_publishers('/mvbayes/skeletons'),
+            and node.count_publishers('/skeletons'),
             STARTUP_TIMEOUT_S, 'producer and tracker across the namespaces')
         player.spin_for(0.5)
         rx_before = rx_bytes()

@@ -12,9 +12,16 @@ NODE = 'mvbayes_tracker'
 
 
 def load(name):
-    """Name -> rclpy Parameter of one YAML file."""
-    messages = parameter_dict_from_yaml_file(str(CONFIG_DIR / name), target_nodes=[NODE])
+    """Name -> rclpy Parameter of one YAML file (its '/**' section: any node name)."""
+    messages = parameter_dict_from_yaml_file(str(CONFIG_DIR / name), use_wildcard=True)
     return {name: Parameter.from_parameter_msg(msg) for name, msg in messages.items()}
+
+
+@pytest.mark.parametrize('name', ['default.yaml', 'shelf.yaml', 'campus.yaml'])
+def test_config_applies_to_any_node_name_and_namespace(name):
+    # A file keyed by the node name breaks `-r __node:=...` and `-r __ns:=...`.
+    import yaml
+    assert list(yaml.safe_load((CONFIG_DIR / name).read_text())) == ['/**']
 
 
 @pytest.fixture

@@ -5,6 +5,7 @@ import typing
 from mvbayes_ros.core.build import default_parameters, MODEL_PARAMETERS
 from mvbayes_ros.core.tracker import TrackerConfig
 from mvbayes_ros.ros import parameters as params
+from mvbayes_ros.ros.startup import StartupError
 import pytest
 from rcl_interfaces.msg import ParameterType
 import rclpy
@@ -12,6 +13,9 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+# Display and reporting only: nothing that shapes the filter, its inputs or its topics.
+DYNAMIC = {'confidence_threshold', 'marker_lifetime', 'marker_labels', 'diagnostics_period',
+           'warning_throttle_period'}
 REQUIRED = [Parameter('cameras', value=['0', '1']),
             Parameter('calibration_file', value='/tmp/calibration.json')]
 
@@ -55,7 +59,8 @@ def test_descriptors_have_types_ranges_and_descriptions():
     for spec in params.all_parameter_specs():
         descriptor = spec.descriptor()
         assert descriptor.type == spec.ros_type != ParameterType.PARAMETER_NOT_SET
-        assert descriptor.description and descriptor.read_only
+        assert descriptor.description
+        assert descriptor.read_only == (spec.name not in DYNAMIC), spec.name
         if spec.ros_type in (ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_DOUBLE):
             assert spec.value_range is not None, spec.name
             assert descriptor.integer_range or descriptor.floating_point_range
@@ -131,6 +136,16 @@ def test_out_of_range_is_rejected(context, override):
     (REQUIRED + [Parameter('tracker.estimate_weights', value='x')], 'estimate_weights must'),
     (REQUIRED + [Parameter('calibration_image_size', value=[640])], 'calibration_image_size'),
     (REQUIRED + [Parameter('tracker.world_bounds', value=[1.0, 2.0])], 'world_bounds'),
+    (REQUIRED + [Parameter('tracker.world_bounds', value=[3.0, -3.0, 0.0, -3.0, 3.0, 2.5])],
+     'each min below its max'),
+    (REQUIRED + [Parameter('tracker.kill_threshold', value=3.0)],
+     'tracker.kill_threshold .* is above tracker.trigger_threshold'),
+    (REQUIRED + [Parameter('tracker.joint_std', value=0.5)], 'joint_std_wide'),
+    (REQUIRED + [Parameter('camera_frames', value=['a'])], 'camera_frames has 1 entries'),
+    (REQUIRED + [Parameter('camera_frames', value=['world', 'b'])], 'differ from world_frame'),
+    (REQUIRED + [Parameter('world_pose', value=[0.0, 0.0, 0.0, 1.0])], 'world_pose must be'),
+    (REQUIRED + [Parameter('world_pose', value=[0.0] * 7)], 'unit length'),
+    (REQUIRED + [Parameter('world_parent_frame', value='world')], 'must differ'),
 ])
 def test_inconsistent_values_are_rejected(context, overrides, message):
     node = make_node(context, overrides)
@@ -146,5 +161,60 @@ def test_wrong_type_is_rejected(context):
     try:
         with pytest.raises(Exception, match='sync_slop'):
             params.declare_parameters(node)
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize('name, hint', [
+    ('tracker.num_sample', 'tracker.num_samples'),
+    ('num_samples', 'tracker.num_samples'),
+    ('confidence_treshold', 'confidence_threshold'),
+    ('completely_unrelated_name', None),
+])
+def test_unknown_override_is_an_error_naming_close_names(context, name, hint):
+    node = make_node(context, REQUIRED + [Parameter(name, value=100)])
+    try:
+        with pytest.raises(StartupError, match=f"unknown parameter '{name}'") as caught:
+            params.declare_parameters(node)
+    finally:
+        node.destroy_node()
+    if hint:
+        assert f'did you mean {hint}' in str(caught.value)
+    else:
+        assert 'did you mean' not in str(caught.value)
+
+
+def test_ros_own_parameters_are_not_unknown(context):
+    node = make_node(context, REQUIRED + [Parameter('use_sim_time', value=True),
+                                          Parameter('qos_overrides./skeletons.publisher.depth',
+                                                    value=5)])
+    try:
+        params.declare_parameters(node)
+    finally:
+        node.destroy_node()
+
+
+def test_integer_for_a_double_is_taken_as_the_double(context):
+    node = make_node(context, REQUIRED + [Parameter('sync_max_delay', value=1),
+                                          Parameter('world_pose', value=[1, 2, 3, 0, 0, 0, 1])])
+    try:
+        values = params.declare_parameters(node)
+    finally:
+        node.destroy_node()
+    assert values['sync_max_delay'] == 1.0 and isinstance(values['sync_max_delay'], float)
+    assert values['world_pose'] == [1.0, 2.0, 3.0, 0.0, 0.0, 0.0, 1.0]
+
+
+def test_display_parameters_change_at_run_time(context):
+    node = make_node(context, REQUIRED)
+    try:
+        params.declare_parameters(node)
+        ok = node.set_parameters([Parameter('confidence_threshold', value=0.4)])[0]
+        assert ok.successful and node.get_parameter('confidence_threshold').value == 0.4
+        outside = node.set_parameters([Parameter('confidence_threshold', value=2.0)])[0]
+        assert not outside.successful
+        assert node.get_parameter('confidence_threshold').value == 0.4
+        structural = node.set_parameters([Parameter('sync_slop', value=0.05)])[0]
+        assert not structural.successful
     finally:
         node.destroy_node()

@@ -83,9 +83,9 @@ def run(tmp_path_factory):
     executor.add_node(player)
     results = {'skeletons': [], 'markers': [], 'diagnostics': []}
     qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-    player.create_subscription(TrackedSkeletonArray, '/mvbayes/skeletons',
+    player.create_subscription(TrackedSkeletonArray, '/skeletons',
                                results['skeletons'].append, qos)
-    player.create_subscription(MarkerArray, '/mvbayes/markers', results['markers'].append, qos)
+    player.create_subscription(MarkerArray, '/markers', results['markers'].append, qos)
     player.create_subscription(DiagnosticArray, '/diagnostics', results['diagnostics'].append,
                                10)
     field_pubs = [player.create_publisher(PartFieldsMsg, f'/{n}/part_fields', qos)

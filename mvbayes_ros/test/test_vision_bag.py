@@ -94,12 +94,12 @@ def test_image_bag_is_tracked_end_to_end(tmp_path):
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(listener)
     received = []
-    listener.create_subscription(TrackedSkeletonArray, '/mvbayes/skeletons', received.append,
+    listener.create_subscription(TrackedSkeletonArray, '/skeletons', received.append,
                                  QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
     replay = None
     try:
         deadline = time.monotonic() + 30
-        while listener.count_publishers('/mvbayes/skeletons') == 0:
+        while listener.count_publishers('/skeletons') == 0:
             assert node.poll() is None, 'node exited: ' + node.communicate()[0][-3000:]
             assert time.monotonic() < deadline, 'tracker node not discovered in time'
             executor.spin_once(timeout_sec=0.1)
@@ -109,7 +109,7 @@ def test_image_bag_is_tracked_end_to_end(tmp_path):
         replay = subprocess.Popen(
             [sys.executable, '-m', 'mvbayes_ros.ros.replay', str(bag), '--rate', '5',
              '--wait-for-subscribers', '1', '--wait-topics', '*/image_raw',
-             '--wait-timeout', '30', '--delay', '1.0', '--step-topic', '/mvbayes/skeletons',
+             '--wait-timeout', '30', '--delay', '1.0', '--step-topic', '/skeletons',
              '--step-timeout', '10'],
             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         deadline = time.monotonic() + 50

@@ -86,7 +86,7 @@ def run(tmp_path_factory):
     executor.add_node(player)
     results = {'skeletons': [], 'diagnostics': []}
     qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-    player.create_subscription(TrackedSkeletonArray, '/mvbayes/skeletons',
+    player.create_subscription(TrackedSkeletonArray, '/skeletons',
                                results['skeletons'].append, qos)
     player.create_subscription(DiagnosticArray, '/diagnostics', results['diagnostics'].append,
                                10)

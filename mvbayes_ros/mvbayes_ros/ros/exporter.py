@@ -1,6 +1,6 @@
 """record: write the tracker's output to JSON Lines (and optionally a rosbag2 bag).
 
-    record --output tracks.jsonl [--topic /mvbayes/skeletons] [--bag DIR]
+    record --output tracks.jsonl [--topic /skeletons] [--bag DIR]
            [--frame-rate 25 | --frame-topic /dataset/frame] [--max-messages N]
 
 One line per received mvbayes_msgs/TrackedSkeletonArray:
@@ -34,7 +34,7 @@ import sys
 import time
 from typing import Dict, Optional, Sequence
 
-SKELETONS_TOPIC = '/mvbayes/skeletons'
+SKELETONS_TOPIC = '/skeletons'
 STATE_NAMES = {0: 'tentative', 1: 'confirmed', 2: 'lost'}
 
 

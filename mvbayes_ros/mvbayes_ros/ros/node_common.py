@@ -13,10 +13,8 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.qos import HistoryPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 
 from .conversions import camera_namespace
-
-
-class StartupError(RuntimeError):
-    """The node cannot start with its parameters; the message says why."""
+from .startup import (  # noqa: F401 - re-exported
+    reject_unknown_overrides, spin_node, StartupError)
 
 
 class ThrottledWarnings:
@@ -99,6 +97,7 @@ class ParameterSpec:
     value_range: Optional[Tuple[float, float]] = None
     choices: Optional[Tuple[str, ...]] = None
     required: bool = False
+    dynamic: bool = False      # may change while the node runs (ros2 param set)
 
     def descriptor(self) -> ParameterDescriptor:
         """Build the descriptor: type, description, range and read-only flag."""
@@ -106,7 +105,7 @@ class ParameterSpec:
         if self.choices:
             text += f" One of: {', '.join(self.choices)}."
         descriptor = ParameterDescriptor(name=self.name, type=self.ros_type, description=text,
-                                         read_only=True)
+                                         read_only=not self.dynamic)
         if self.value_range is not None:
             low, high = self.value_range
             if self.ros_type == ParameterType.PARAMETER_INTEGER:
@@ -132,24 +131,3 @@ def camera_namespaces(values: Dict[str, Any]) -> List[str]:
     return [str(n).rstrip('/') for n in given]
 
 
-def spin_node(node_factory, node_name: str, args=None) -> int:
-    """Create a node and spin it until Ctrl-C or SIGTERM; exit code 1 on a StartupError."""
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.logging import get_logger
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = node_factory()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except StartupError as err:
-        get_logger(node_name).fatal(f'cannot start: {err}')
-        code = 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code

@@ -14,7 +14,9 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.parameter import Parameter
 
-from .node_common import camera_namespaces, ParameterSpec  # noqa: F401 - re-exported
+from .node_common import (camera_namespaces, ParameterSpec,  # noqa: F401 - re-exported
+                          reject_unknown_overrides)
+from .tf_static import TF_PARAMETERS, validate_tf_values
 from ..core.build import CHOICES, MODEL_PARAMETERS
 from ..core.tracker import TrackerConfig
 
@@ -30,7 +32,8 @@ NODE_PARAMETERS: Tuple[ParameterSpec, ...] = (
     ParameterSpec('camera_namespaces', P.PARAMETER_STRING_ARRAY, None,
                   'Topic namespace per camera (same length as cameras); unset: derived from '
                   'the camera name by conversions.camera_namespace ("0" -> "cam0"). Inputs '
-                  'are <namespace>/part_fields and <namespace>/camera_info.'),
+                  'are <namespace>/part_fields and <namespace>/camera_info, resolved in the '
+                  "node's namespace unless the namespace starts with '/'."),
     ParameterSpec('input_mode', P.PARAMETER_STRING, 'part_fields',
                   'Per-camera input: precomputed part fields or images through a 2D network.',
                   choices=('part_fields', 'images')),
@@ -72,22 +75,23 @@ NODE_PARAMETERS: Tuple[ParameterSpec, ...] = (
                   'History depth of the camera input subscriptions.', value_range=(1, 1000)),
     ParameterSpec('confidence_threshold', P.PARAMETER_DOUBLE, 0.1,
                   'A joint is published as valid (and drawn) when its confidence exceeds this.',
-                  value_range=(0.0, 1.0)),
+                  value_range=(0.0, 1.0), dynamic=True),
     ParameterSpec('part_network_model_path', P.PARAMETER_STRING, '',
                   '2D part-field network (input_mode images).'),
     ParameterSpec('publish_markers', P.PARAMETER_BOOL, True,
-                  'Publish visualization_msgs/MarkerArray on /mvbayes/markers.'),
+                  'Publish visualization_msgs/MarkerArray on markers (in the node namespace).'),
     ParameterSpec('marker_lifetime', P.PARAMETER_DOUBLE, 1.0,
                   'Seconds RViz keeps a marker that is not refreshed (0: forever).',
-                  value_range=(0.0, 3600.0)),
+                  value_range=(0.0, 3600.0), dynamic=True),
     ParameterSpec('marker_labels', P.PARAMETER_BOOL, True,
-                  'Draw the track ID above each person.'),
+                  'Draw the track ID above each person.', dynamic=True),
     ParameterSpec('diagnostics_period', P.PARAMETER_DOUBLE, 1.0,
-                  'Seconds between /diagnostics messages.', value_range=(0.1, 60.0)),
+                  'Seconds between /diagnostics messages.', value_range=(0.1, 60.0),
+                  dynamic=True),
     ParameterSpec('warning_throttle_period', P.PARAMETER_DOUBLE, 5.0,
                   'Seconds between repeated warnings about the same input problem.',
-                  value_range=(0.1, 3600.0)),
-)
+                  value_range=(0.1, 3600.0), dynamic=True),
+) + TF_PARAMETERS
 
 # Ranges of the numeric model parameters of core.build.MODEL_PARAMETERS.
 MODEL_RANGES: Dict[str, Tuple[float, float]] = {
@@ -221,12 +225,51 @@ def declare_parameters(node) -> Dict[str, Any]:
     inconsistencies raise ValueError with a message naming the parameter.
     """
     specs = all_parameter_specs()
+    reject_unknown_overrides(node, [spec.name for spec in specs])
+    _widen_integer_overrides(node, specs)
     for spec in specs:
         default = spec.default if spec.default is not None else Parameter.Type(spec.ros_type)
         node.declare_parameter(spec.name, default, spec.descriptor())
     values = {spec.name: _read(node, spec) for spec in specs}
     validate(values)
     return values
+
+
+def _widen_integer_overrides(node, specs):
+    """Take `sync_slop: 1` (YAML's integer) for the double 1.0, as a user means it."""
+    overrides = getattr(node, '_parameter_overrides', {})
+    for spec in specs:
+        given = overrides.get(spec.name)
+        if given is None:
+            continue
+        if spec.ros_type == P.PARAMETER_DOUBLE and given.type_ == Parameter.Type.INTEGER:
+            overrides[spec.name] = Parameter(spec.name, Parameter.Type.DOUBLE,
+                                             float(given.value))
+        elif (spec.ros_type == P.PARAMETER_DOUBLE_ARRAY
+              and given.type_ == Parameter.Type.INTEGER_ARRAY):
+            overrides[spec.name] = Parameter(spec.name, Parameter.Type.DOUBLE_ARRAY,
+                                             [float(v) for v in given.value])
+
+
+# (lower, upper, why): tracker.* pairs whose lower must not exceed upper.
+ORDERED_PAIRS = (
+    ('tracker.kill_threshold', 'tracker.trigger_threshold',
+     'a track would be killed at a score that is enough to start one'),
+    ('tracker.joint_std', 'tracker.joint_std_wide', 'the wide proposal must be the wider one'),
+)
+
+
+def check_consistency(values: Dict[str, Any]):
+    """Raise ValueError for parameter combinations that no single range can express."""
+    for low, high, why in ORDERED_PAIRS:
+        if values.get(low) is not None and values.get(high) is not None \
+                and values[low] > values[high]:
+            raise ValueError(f'parameter {low} ({values[low]}) is above {high} '
+                             f'({values[high]}): {why}')
+    bounds = values.get('tracker.world_bounds')
+    if bounds and len(bounds) == 6 and any(bounds[i] >= bounds[i + 3] for i in range(3)):
+        raise ValueError(f'parameter tracker.world_bounds {list(bounds)} must be '
+                         '[xmin, ymin, zmin, xmax, ymax, zmax] with each min below its max')
 
 
 def validate(values: Dict[str, Any]):
@@ -246,14 +289,19 @@ def validate(values: Dict[str, Any]):
     for namespace in namespaces:
         if not all(_ROS_TOKEN.match(part) for part in namespace.strip('/').split('/')):
             raise ValueError(f'camera namespace {namespace!r} is not a valid ROS namespace')
-    if not _ROS_TOKEN.match(values['world_frame'].replace('/', '_').lstrip('_') or '-'):
-        raise ValueError(f'parameter world_frame {values["world_frame"]!r} is not a frame id')
+    validate_tf_values(values, namespaces)
+    for name in ('world_frame', 'world_parent_frame'):
+        frame = values.get(name) or ''
+        if (frame or name == 'world_frame') and not _ROS_TOKEN.match(
+                frame.replace('/', '_').lstrip('_') or '-'):
+            raise ValueError(f'parameter {name} {frame!r} is not a frame id')
     size = values.get('calibration_image_size')
     if size not in (None, []) and (len(size) != 2 or min(size) <= 0):
         raise ValueError(f'parameter calibration_image_size must be [width, height], got {size}')
     if not _DEVICE.match(values['device']):
         raise ValueError(f'parameter device must be cpu, cuda or cuda:<index>, got '
                          f'{values["device"]!r}')
+    check_consistency(values)
     try:
         tracker_config(values)
     except (TypeError, ValueError) as err:

@@ -5,6 +5,8 @@ of vision.part_network on them (the same code as the tracker's ``input_mode: ima
 decoded by vision.images, the pending images of all cameras in one batched call) and publishes
 ``<ns>/part_fields`` (mvbayes_msgs/PartFields, header of the image), which the tracker consumes
 in its default ``input_mode: part_fields``. Run one per camera, per GPU or per machine.
+Topic names resolve in the node's namespace (a camera namespace starting with '/' stays
+absolute), like the tracker's.
 
 Wire encoding (parameters ``encoding`` and ``field_downsample``): float32 (4 bytes a value),
 uint8 (1 byte a value, the message's ENCODING_UINT8) and, for either, the fields at an integer
@@ -35,7 +37,8 @@ from sensor_msgs.msg import Image
 
 from .conversions import part_fields_to_msg, stamp_to_ns
 from .node_common import (camera_namespaces, input_qos, load_part_network, ParameterSpec,
-                          spin_node, StartupError, ThrottledWarnings)
+                          reject_unknown_overrides, spin_node, StartupError,
+                          ThrottledWarnings)
 from ..core.fields import PartFields
 
 NODE_NAME = 'mvbayes_part_fields'
@@ -157,6 +160,7 @@ class _Pending:
 
 def declare(node) -> Dict[str, object]:
     """Declare the node's parameters; return name -> value (ValueError when invalid)."""
+    reject_unknown_overrides(node, [spec.name for spec in PARAMETERS])
     values = {}
     for spec in PARAMETERS:
         default = spec.default if spec.default is not None else Parameter.Type(spec.ros_type)
@@ -218,7 +222,7 @@ class PartFieldsNode(Node):
         self._field_pubs = {}
         try:
             for camera, namespace in zip(self.cameras, self.namespaces):
-                base = '/' + namespace.strip('/')
+                base = namespace.rstrip('/')  # relative unless it starts with '/'
                 self._field_pubs[camera] = self.create_publisher(
                     PartFieldsMsg, f'{base}/part_fields', out_qos)
                 self.create_subscription(Image, f'{base}/image_raw',
@@ -231,7 +235,7 @@ class PartFieldsNode(Node):
         down = f', {self.downsample}x stride' if self.downsample > 1 else ''
         self.get_logger().info(
             f'part fields of {len(self.cameras)} cameras '
-            f'({", ".join(f"/{n}/image_raw" for n in self.namespaces)}) with '
+            f'({", ".join(f"{n}/image_raw" for n in self.namespaces)}) with '
             f'{self.network.model_path.name} on {self.network.providers[0]}; publishing '
             f'<ns>/part_fields ({self.encoding}{down})')
 

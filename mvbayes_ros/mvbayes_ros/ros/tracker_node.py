@@ -5,9 +5,14 @@ Subscribes ``<ns>/part_fields`` (mvbayes_msgs/PartFields) and ``<ns>/camera_info
 (sensor_msgs/Image) instead of part fields, which the 2D network of vision.part_network turns
 into part fields, all cameras of a frame in one call), synchronises the cameras by header
 stamp, runs the ROS-free core tracker on each synchronised frame and publishes
-``/mvbayes/skeletons`` (mvbayes_msgs/TrackedSkeletonArray, stamp of the camera frames,
-frame_id world_frame), ``/mvbayes/markers`` (visualization_msgs/MarkerArray) and
-``/diagnostics``.
+``skeletons`` (mvbayes_msgs/TrackedSkeletonArray, stamp of the camera frames, frame_id
+world_frame), ``markers`` (visualization_msgs/MarkerArray), ``/diagnostics`` and the cameras'
+poses on ``/tf_static`` (ros.tf_static).
+
+Topic names are relative: they resolve in the node's namespace (``-r __ns:=/robot1`` gives
+/robot1/skeletons and /robot1/cam0/part_fields), so trackers run side by side; a camera
+namespace starting with '/' stays absolute. /diagnostics and /tf_static are absolute by
+convention.
 
 Extrinsics and intrinsics come from the calibration file; camera_info is checked against it.
 Everything runs in one single-threaded executor, so processing is deterministic: a frame is
@@ -32,15 +37,17 @@ from .diagnostics import TrackerDiagnostics
 from .markers import SkeletonMarkers
 from .node_common import (input_qos, load_part_network, resolve_calibration_path,  # noqa: F401
                           spin_node, StartupError, ThrottledWarnings)
-from .parameters import build_params, camera_namespaces, declare_parameters
+from .live_parameters import LiveParameters
+from .parameters import all_parameter_specs, build_params, camera_namespaces, declare_parameters
 from .sync import ClockOffsetMonitor, StampSynchronizer
+from .tf_static import camera_frame_names, publish_static_transforms, static_transforms
 from ..core.build import build_tracker
 from ..core.cameras import CameraRig, load_calibration
 from ..core.fields import FrameFields
 
 NODE_NAME = 'mvbayes_tracker'
-SKELETONS_TOPIC = '/mvbayes/skeletons'
-MARKERS_TOPIC = '/mvbayes/markers'
+SKELETONS_TOPIC = 'skeletons'
+MARKERS_TOPIC = 'markers'
 DIAGNOSTICS_TOPIC = '/diagnostics'
 
 
@@ -69,6 +76,7 @@ class TrackerNode(Node):
         self.world_frame = values['world_frame']
         self.confidence_threshold = values['confidence_threshold']
         self.rig = self._load_rig(values)
+        self.tf_publisher = self._publish_tf(values)
         self.part_network = self._load_part_network(values)
         self._check_device(values)
         self.tracker = self._build_tracker(values)
@@ -80,7 +88,9 @@ class TrackerNode(Node):
             assume_ordered=values['sync_assume_ordered'])
         self.clock_offsets = ClockOffsetMonitor(self.camera_names,
                                                 values['clock_offset_tolerance'])
-        self.diagnostics = TrackerDiagnostics(self.camera_names, node_name=NODE_NAME)
+        # Diagnostics names follow the node's real name (namespace included, as renamed).
+        self.diagnostics = TrackerDiagnostics(
+            self.camera_names, node_name=self.get_fully_qualified_name().lstrip('/'))
         self.markers = SkeletonMarkers(self.confidence_threshold,
                                        lifetime=values['marker_lifetime'],
                                        labels=values['marker_labels'])
@@ -95,7 +105,7 @@ class TrackerNode(Node):
         self._inputs = []
         try:
             for camera, namespace in zip(self.camera_names, self.namespaces):
-                base = '/' + namespace.strip('/')
+                base = namespace.rstrip('/')  # relative unless it starts with '/'
                 if self.part_network is not None:  # input_mode images
                     self._inputs.append(self.create_subscription(
                         Image, f'{base}/image_raw',
@@ -112,11 +122,15 @@ class TrackerNode(Node):
         # Partial frames become due without any message arriving: poll the synchroniser.
         poll_period = min(0.05, max(0.005, values['sync_max_delay'] / 4.0))
         self.create_timer(poll_period, self._on_poll_timer)
-        self.create_timer(values['diagnostics_period'], self._publish_diagnostics)
+        self.diagnostics_timer = self.create_timer(values['diagnostics_period'],
+                                                   self._publish_diagnostics)
+        self.live_parameters = LiveParameters(
+            self, [spec.name for spec in all_parameter_specs() if spec.dynamic])
+        inputs = ', '.join(f'{c} on {s.topic_name}' for c, s in
+                           zip(self.camera_names, self._inputs[::2]))
         self.get_logger().info(
-            f'tracking {len(self.camera_names)} cameras '
-            f'({", ".join(f"{c} on /{n}" for c, n in zip(self.camera_names, self.namespaces))})'
-            f' in frame {self.world_frame!r}; publishing {SKELETONS_TOPIC}')
+            f'tracking {len(self.camera_names)} cameras ({inputs}) in frame '
+            f'{self.world_frame!r}; publishing {self.skeleton_pub.topic_name}')
 
     # -- startup ------------------------------------------------------------------------------
 
@@ -128,6 +142,15 @@ class TrackerNode(Node):
         except (OSError, ValueError) as err:
             raise StartupError(f'cannot load calibration_file: {err}') from err
         return select_cameras(rig, self.camera_names)
+
+    def _publish_tf(self, values):
+        if not values['publish_tf']:
+            return None
+        frames = camera_frame_names(values, self.namespaces)
+        transforms = static_transforms(self.rig, self.world_frame, frames,
+                                       self.get_clock().now().to_msg(),
+                                       values['world_parent_frame'], values['world_pose'])
+        return publish_static_transforms(self, transforms)
 
     @staticmethod
     def _load_part_network(values):

@@ -300,7 +300,7 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
                   '--end', f'{end:.4f}', '--wait-for-subscribers', '1', '--wait-topics', '*',
                   '--wait-timeout', '60', '--delay', '1.5', '--publish-log', str(publish_log)]
     if not args.realtime:
-        replay_cmd += ['--step-topic', '/mvbayes/skeletons', '--step-timeout',
+        replay_cmd += ['--step-topic', '/skeletons', '--step-timeout',
                        str(args.step_timeout)]
     began = time.monotonic()
     tracker = subprocess.Popen(tracker_cmd, env=env, stdout=logs['tracker'],
@@ -345,7 +345,7 @@ def write_dataset_parameters(path: Path, dataset) -> Path:
     import yaml
     values = {'cameras': [str(c.name) for c in dataset.rig.cameras],
               'calibration_file': str(Path(dataset.calibration_file).resolve())}
-    path.write_text(yaml.safe_dump({'mvbayes_tracker': {'ros__parameters': values}}))
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': values}}))
     return path
 
 
