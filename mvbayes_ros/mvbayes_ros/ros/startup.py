@@ -31,7 +31,16 @@ class ShutdownRequested(BaseException):
     """SIGINT or SIGTERM arrived; unwinds like KeyboardInterrupt, past `except Exception`."""
 
 
+_signalled = []  # the signals received; once there is one, any unwinding is the shutdown
+
+
+def shutdown_requested() -> bool:
+    """True once SIGINT or SIGTERM arrived."""
+    return bool(_signalled)
+
+
 def _request_shutdown(signum, frame):
+    _signalled.append(signum)
     # Later signals during the clean-up must not interrupt it.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
@@ -149,6 +158,9 @@ def spin_node(node_factory, node_name: str, args: Optional[Sequence[str]] = None
     except StartupError as err:
         get_logger(node_name).fatal(f'cannot start: {err}')
         code = 1
+    except Exception:  # noqa: B902 - what a signal broke mid-call (e.g. an rcl call) is no bug
+        if not shutdown_requested():
+            raise
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
@@ -170,8 +182,11 @@ def run_node_module(module_name: str) -> int:
         import importlib
         module = importlib.import_module(module_name)
         return module.main()
-    except ShutdownRequested:
-        return 0
+    except BaseException:  # noqa: B902
+        # A signal inside a C extension's initialisation surfaces as an ImportError.
+        if shutdown_requested():
+            return 0
+        raise
 
 
 def tracker_main() -> int:
