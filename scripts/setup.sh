@@ -97,6 +97,7 @@ export PATH="$VENV/bin:$PATH"
 # new config files and entry points are).
 build_inputs=()
 for path in mvbayes_msgs mvbayes_ros/package.xml mvbayes_ros/setup.py mvbayes_ros/setup.cfg \
+        mvbayes_ros/launch mvbayes_ros/rviz mvbayes_ros/LICENSE \
         mvbayes_ros/resource mvbayes_ros/config; do
     # config/ may not exist yet in a checkout: git keeps no empty directories.
     if [ -e "$path" ]; then build_inputs+=("$path"); fi

@@ -17,7 +17,7 @@ def load(name):
     return {name: Parameter.from_parameter_msg(msg) for name, msg in messages.items()}
 
 
-@pytest.mark.parametrize('name', ['default.yaml', 'shelf.yaml', 'campus.yaml'])
+@pytest.mark.parametrize('name', ['default.yaml', 'shelf.yaml', 'campus.yaml', 'lock_step.yaml'])
 def test_config_applies_to_any_node_name_and_namespace(name):
     # A file keyed by the node name breaks `-r __node:=...` and `-r __ns:=...`.
     import yaml
