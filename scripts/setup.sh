@@ -96,8 +96,12 @@ export PATH="$VENV/bin:$PATH"
 # Inputs of the build (sources of the Python package are symlinked, so they are not inputs;
 # new config files and entry points are).
 build_inputs=()
+# tf2_msgs is not on PyPI: build the project's copy of its TFMessage (vendor/tf2_msgs, kept
+# out of ordinary colcon workspaces by its COLCON_IGNORE) unless the environment has one.
+base_paths=(mvbayes_msgs mvbayes_ros)
+if [ ! -d "$VENV/share/tf2_msgs" ]; then base_paths+=(build/vendor_src/tf2_msgs); fi
 for path in mvbayes_msgs mvbayes_ros/package.xml mvbayes_ros/setup.py mvbayes_ros/setup.cfg \
-        mvbayes_ros/launch mvbayes_ros/rviz mvbayes_ros/LICENSE \
+        mvbayes_ros/launch mvbayes_ros/rviz mvbayes_ros/LICENSE vendor \
         mvbayes_ros/resource mvbayes_ros/config; do
     # config/ may not exist yet in a checkout: git keeps no empty directories.
     if [ -e "$path" ]; then build_inputs+=("$path"); fi
@@ -111,12 +115,16 @@ if [ "${MVBAYES_FORCE_SETUP:-0}" != 1 ] && [ -f install/setup.bash ] \
         && [ "$(cat "$BUILD_STAMP" 2>/dev/null)" = "$build_hash" ]; then
     log "packages unchanged, colcon build skipped"
 else
-    log "colcon build of mvbayes_msgs and mvbayes_ros"
+    log "colcon build of ${base_paths[*]}"
     rm -f "$BUILD_STAMP"
+    if [[ " ${base_paths[*]} " == *" build/vendor_src/tf2_msgs "* ]]; then
+        rm -rf build/vendor_src && mkdir -p build/vendor_src
+        cp -r vendor/tf2_msgs build/vendor_src/ && rm -f build/vendor_src/tf2_msgs/COLCON_IGNORE
+    fi
     # --symlink-install: the Python package is installed in develop mode, so editing its
     # sources needs no rebuild.
     "$VENV/bin/colcon" build \
-        --base-paths mvbayes_msgs mvbayes_ros \
+        --base-paths "${base_paths[@]}" \
         --build-base build --install-base install \
         --symlink-install \
         --event-handlers console_cohesion- summary+ status- \

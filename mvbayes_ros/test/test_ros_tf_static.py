@@ -113,3 +113,15 @@ def test_node_publishes_camera_poses_latched(tmp_path):
     for camera, frame in zip(rig.cameras, ['left', 'right']):
         np.testing.assert_allclose(as_matrix(transforms[frame])[:3, 3], camera.center,
                                    atol=1e-6)
+
+
+def test_vendored_tf_message_has_the_real_type_hash():
+    """vendor/tf2_msgs (built for ROS from PyPI) must stay wire-compatible with tf2_msgs."""
+    built = PACKAGE_SOURCE_DIR.parent / 'install' / 'tf2_msgs' / 'share' / 'tf2_msgs' / 'msg'
+    if not (built / 'TFMessage.json').is_file():
+        pytest.skip('tf2_msgs comes from the ROS install here, not from vendor/')
+    description = json.loads((built / 'TFMessage.json').read_text())
+    hashes = {h['type_name']: h['hash_string'] for h in description['type_hashes']}
+    # The hash of Jazzy's tf2_msgs/msg/TFMessage, as `ros2 topic info -v /tf` reports it.
+    assert hashes['tf2_msgs/msg/TFMessage'] == (
+        'RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087')
