@@ -35,7 +35,7 @@ def _truth(text: str) -> bool:
 
 
 def tracker_node(context, extra_parameter_files=()):
-    """The tracker Node action, its parameter files and values resolved from the arguments."""
+    """Return the tracker Node action, parameter files and values resolved from arguments."""
     def value(name):
         return LaunchConfiguration(name).perform(context)
 
@@ -67,7 +67,7 @@ def dds_profile_actions(context):
 
 
 def declare_arguments(arguments=ARGUMENTS):
-    """DeclareLaunchArgument actions of (name, default, description) triples."""
+    """Return the declarations of (name, default, description) triples."""
     return [DeclareLaunchArgument(name, default_value=default, description=description)
             for name, default, description in arguments]
 

@@ -31,7 +31,7 @@ def source_files():
 
 
 def has_header(path: Path) -> bool:
-    """True when the first lines carry the copyright and licence comments."""
+    """Tell whether the first lines carry the copyright and licence comments."""
     head = path.read_text().splitlines()[:HEADER_LINES]
     comments = [line[1:].strip() for line in head if line.startswith('#')]
     return (any(c.startswith('Copyright ') and 'mvbayes_ros maintainers' in c for c in comments)

@@ -1,4 +1,4 @@
-"""The tracker node as a ROS user runs it: renamed, namespaced, started wrongly, stopped by signals.
+"""The tracker node as a ROS user runs it: renamed, namespaced, started wrongly, stopped.
 
 - Two trackers renamed and namespaced (``-r __node:=``, ``-r __ns:=``) with the shipped '/**'
   parameter file run side by side in one graph: each reads its own namespace's cameras and
@@ -45,7 +45,7 @@ SEGMENT = re.compile(r'(/dev/shm/fastrtps_(?!port)[0-9a-f]+)\s*$')
 
 
 def shm_segments(pid: int):
-    """The Fast DDS segments a running process maps."""
+    """Return the Fast DDS segments a running process maps."""
     try:
         lines = Path(f'/proc/{pid}/maps').read_text().splitlines()
     except OSError:
@@ -54,7 +54,7 @@ def shm_segments(pid: int):
 
 
 def entry_command(*ros_arguments):
-    """The `tracker` console script's entry (signals quiet from the first import on)."""
+    """Return the command of the `tracker` console script (quiet signals from the start)."""
     return [sys.executable, '-c', 'import sys; from mvbayes_ros.ros.startup import '
             'tracker_main; sys.exit(tracker_main())', '--ros-args', *ros_arguments]
 

@@ -4,14 +4,13 @@ import subprocess
 import sys
 import time
 
-import numpy as np
-import pytest
-from scipy.spatial.transform import Rotation
-
 from mvbayes_ros.data.synthetic import make_ring_rig
 from mvbayes_ros.ros.tf_static import (camera_frame_names, static_transforms, tf_static_qos,
                                        TF_STATIC_TOPIC)
 from node_process import kill_if_running, package_env, PACKAGE_SOURCE_DIR, stop_node
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
 
 
 def as_matrix(transform):

@@ -29,7 +29,7 @@ class LiveParameters:
     """Register the set-parameter callbacks of a TrackerNode and apply accepted changes."""
 
     def __init__(self, node, dynamic_names):
-        """Hook into node: validate before, apply after a successful set."""
+        """Register on node: validate before, apply after a successful set."""
         self.node = node
         self.dynamic_names = frozenset(dynamic_names)
         node.add_on_set_parameters_callback(

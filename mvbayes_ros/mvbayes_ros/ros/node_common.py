@@ -129,5 +129,3 @@ def camera_namespaces(values: Dict[str, Any]) -> List[str]:
         raise ValueError(f'parameter camera_namespaces has {len(given)} entries for '
                          f'{len(cameras)} cameras')
     return [str(n).rstrip('/') for n in given]
-
-

@@ -35,7 +35,7 @@ _signalled = []  # the signals received; once there is one, any unwinding is the
 
 
 def shutdown_requested() -> bool:
-    """True once SIGINT or SIGTERM arrived."""
+    """Tell whether SIGINT or SIGTERM arrived."""
     return bool(_signalled)
 
 
@@ -54,7 +54,7 @@ def install_shutdown_signals():
 
 
 def parameter_files(args: Sequence[str]) -> List[str]:
-    """The --params-file arguments inside the --ros-args sections of a command line."""
+    """Return the --params-file arguments inside the --ros-args sections of a command line."""
     files, in_ros, expect_file = [], False, False
     for arg in args:
         if expect_file:
@@ -122,7 +122,7 @@ def reject_unknown_overrides(node, declared: Iterable[str]):
 
 
 def _one_line(err: BaseException) -> str:
-    """rcl's error text without its source locations (', at /project/src/...')."""
+    """Return rcl's error text without its source locations (', at /project/src/...')."""
     text = ' '.join(str(err).split())
     return text.split(', at /')[0]
 

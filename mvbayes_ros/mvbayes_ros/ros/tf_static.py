@@ -103,7 +103,7 @@ def static_transforms(rig, world_frame: str, camera_frames: Sequence[str], stamp
 
 
 def tf_static_qos() -> QoSProfile:
-    """QoS of /tf_static as tf2_ros uses it: reliable, transient local, keep last 1."""
+    """Return the QoS of /tf_static as tf2_ros uses it: reliable, transient local, depth 1."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -34,10 +34,10 @@ from visualization_msgs.msg import MarkerArray
 from .conversions import (check_camera_info, InvalidMessage, part_fields_from_msg,
                           skeleton_array_msg, stamp_to_ns)
 from .diagnostics import TrackerDiagnostics
+from .live_parameters import LiveParameters
 from .markers import SkeletonMarkers
 from .node_common import (input_qos, load_part_network, resolve_calibration_path,  # noqa: F401
                           spin_node, StartupError, ThrottledWarnings)
-from .live_parameters import LiveParameters
 from .parameters import all_parameter_specs, build_params, camera_namespaces, declare_parameters
 from .sync import ClockOffsetMonitor, StampSynchronizer
 from .tf_static import camera_frame_names, publish_static_transforms, static_transforms
