@@ -105,7 +105,7 @@ def two_trackers(tmp_path_factory):
     publishers = {robot: [player.create_publisher(PartFieldsMsg, f'/{robot}/cam{c}/part_fields',
                                                   qos) for c in range(len(names))]
                   for robot in robots}
-    result = {'outputs': {}, 'codes': {}, 'segments': {}, 'left': {}}
+    result = {'outputs': {}, 'codes': {}, 'segments': {}, 'left': {}, 'received': received}
     try:
         deadline = time.monotonic() + TIMEOUT_S
         everything = [p for pubs in publishers.values() for p in pubs]
@@ -132,13 +132,18 @@ def two_trackers(tmp_path_factory):
             spin_for(executor, 0.2)
         spin_for(executor, 1.0)
         result['segments'] = {robot: shm_segments(p.pid) for robot, p in processes.items()}
-        # Stop them while frames are still coming in: robot1 by SIGTERM, robot2 by SIGINT.
-        for k in range(3):
-            for publisher in publishers['robot1']:
-                fields = PartFields(frame.fields.conf[0], frame.fields.paf[0],
-                                    float(frame.fields.stride[0]))
-                stamp.sec += 1
-                publisher.publish(part_fields_to_msg(fields, IMAGE_SIZE, Header(stamp=stamp)))
+        result['received'] = {robot: list(messages) for robot, messages in received.items()}
+        # Stop them in the middle of tracking: a burst of whole frames (robot1 then tracks for
+        # a while, publishing after each), then robot1 gets SIGTERM and robot2 SIGINT.
+        for k in range(FRAMES, FRAMES + 8):
+            stamp.sec, stamp.nanosec = divmod(int(round(k * 1e9 / FPS)), 1_000_000_000)
+            for robot in robots:
+                for c, publisher in enumerate(publishers[robot]):
+                    fields = PartFields(frame.fields.conf[c], frame.fields.paf[c],
+                                        float(frame.fields.stride[c]))
+                    publisher.publish(part_fields_to_msg(fields, IMAGE_SIZE,
+                                                         Header(stamp=stamp)))
+        spin_for(executor, 0.05)
         for robot, signum in (('robot1', signal.SIGTERM), ('robot2', signal.SIGINT)):
             result['outputs'][robot] = stop(processes[robot], signum)
             result['codes'][robot] = processes[robot].returncode
@@ -151,7 +156,7 @@ def two_trackers(tmp_path_factory):
     time.sleep(0.5)
     result['left'] = {robot: {s for s in segments if Path(s).exists()}
                       for robot, segments in result['segments'].items()}
-    result.update(received=received, root=root, diagnostics=diagnostics)
+    result.update(root=root, diagnostics=diagnostics)
     return result
 
 
