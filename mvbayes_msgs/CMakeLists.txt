@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 cmake_minimum_required(VERSION 3.8)
 project(mvbayes_msgs)
 

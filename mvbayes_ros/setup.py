@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Packaging of the mvbayes_ros ament_python package."""
 from glob import glob
 import os

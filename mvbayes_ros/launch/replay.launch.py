@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Replay a bag through the tracker and record what it tracked, like the Shelf benchmark.
 
     ros2 launch mvbayes_ros replay.launch.py bag:=out/shelf_bag output:=tracks.jsonl

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Launch the tracker node with the shipped parameters of a dataset.
 
     ros2 launch mvbayes_ros tracker.launch.py dataset:=shelf

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Test setup shared by every test of mvbayes_ros.
 
 Makes the package importable from its source tree (so the tests run both from a checkout and

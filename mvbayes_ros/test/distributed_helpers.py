@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Shared pieces of the test_distributed_* tests: a scene, processes, a player and consumer.
 
 The pipeline is the distributed one of docs/distributed.md: one ``part_fields`` producer

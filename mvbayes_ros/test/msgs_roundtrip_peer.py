@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """One side of the message round trip of test_msgs_roundtrip, run in its own process.
 
 `publish`: publishes the reference TrackedSkeletonArray and PartFields repeatedly until killed

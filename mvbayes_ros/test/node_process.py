@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """What the tests that run a node as its own process share: environment, spinning, stopping."""
 import os
 from pathlib import Path

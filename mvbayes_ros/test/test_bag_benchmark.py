@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Tests of the Shelf benchmark tool: parameters, track files, in-process and node runs."""
 import json
 

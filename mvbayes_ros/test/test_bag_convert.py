@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Tests of the dataset -> rosbag2 conversion (rosbags only, no ROS needed)."""
 from pathlib import Path
 

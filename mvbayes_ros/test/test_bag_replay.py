@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Replay and record as separate processes over DDS, on small hand-made bags."""
 import json
 import os

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Synthetic people before the real Campus cameras, through the node and scored with PCP.
 
 Synthetic (held-out motion capture, rendered detections): it checks the Campus path (three

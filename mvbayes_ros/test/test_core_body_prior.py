@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The refinement priors: limb lengths in range, and people's joints kept apart."""
 from mvbayes_ros.core.body_prior import exclusion_log_prior, LimbLengthPrior, OwnLimbLengths
 from mvbayes_ros.core.skeleton import JOINT_INDEX, LIMB_LENGTH_RANGE, LIMB_NAMES, NUM_JOINTS

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Cameras, projection, fundamental matrices and triangulation against exact data."""
 import json
 

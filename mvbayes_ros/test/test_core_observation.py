@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Eq. 6-8 of the observation model against a slow, loop-based reference."""
 import itertools
 import math

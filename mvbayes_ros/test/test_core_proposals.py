@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Detection-driven joint proposals: who gets which triangulated point, and what changes."""
 from mvbayes_ros.core.build import build_tracker
 from mvbayes_ros.core.proposals import assign_points, insert_proposals, PARENT

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Stochastic universal sampling."""
 from mvbayes_ros.core.resampling import split_evenly, stochastic_universal_sampling
 import torch

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The tracker end to end on synthetic scenes with known truth (non-learned models)."""
 from mvbayes_ros.core.build import build_tracker
 from mvbayes_ros.core.fields import FrameFields

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """A recording in the Shelf detection layout: reading it, its ground truth, and bad files."""
 import json
 import shutil

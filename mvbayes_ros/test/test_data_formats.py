@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Tests of the readers for the public dataset layouts, on the shipped format samples."""
 from pathlib import Path
 import pickle

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Tests of the Shelf readers and the BODY_25 -> 14-joint part-field mapping."""
 import gzip
 from pathlib import Path

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """shelf_benchmark --dataset DIR: a recording in the detection layout, in-process and node mode."""
 import json
 

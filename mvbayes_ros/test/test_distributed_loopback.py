@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The distributed pipeline on loopback: 3 part_fields producers, the tracker, a consumer.
 
 Every piece is its own process, as on separate machines (distributed_helpers): one

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The distributed pipeline across a network: hosts made of Linux network namespaces.
 
 Two namespaces stand for two machines, each joined by a veth pair to a bridge in this

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Units of the distributed pipeline: wire encodings, downsampling, the clock-offset monitor."""
 import re
 

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """CLEAR MOT on hand-made cases: perfect tracks, a swap, a missed person, a ghost."""
 from mvbayes_ros.core.skeleton import JOINT_INDEX, NUM_JOINTS
 from mvbayes_ros.evaluation.mot import clear_mot, evaluate_tracking, predictions_from_estimates

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Tests of the Shelf PCP protocol on hand-made cases."""
 from mvbayes_ros.core.skeleton import JOINT_INDEX
 from mvbayes_ros.data.shelf import GroundTruthFrame

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Run ament_flake8 over the package (configuration as on a ROS install, lines up to 99)."""
 from pathlib import Path
 

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Check the installed layout that `ros2 run mvbayes_ros <executable>` relies on.
 
 `ros2 run` finds a package through the ament index (a marker file in

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Pose generator g: shapes, centring, MC dropout, training lowers the loss."""
 from mvbayes_ros.core.skeleton import NUM_JOINTS
 from mvbayes_ros.models.pose_generator import (evaluate_generator, LearnedPoseGenerator,

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """GRU motion model: shapes, MC dropout, vectorisation, training lowers the loss."""
 from mvbayes_ros.core.skeleton import NUM_JOINTS
 from mvbayes_ros.models import mocap

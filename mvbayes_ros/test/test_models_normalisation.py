@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Pose normalisation of the motion model (Eq. 2-5) and the mocap helpers."""
 import math
 

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Confidence-subtraction network: cropping, pasting, training on synthetic maps."""
 from mvbayes_ros.models.subtraction_net import (evaluate_subtraction, LearnedSubtractor,
                                                 render_density, SubtractionNet,

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Round trip of the project's messages between two processes over DDS.
 
 A publisher process and a receiver process (msgs_roundtrip_peer.py) exchange a

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Run ament_pep257 over the package."""
 import logging
 from pathlib import Path

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The shipped parameter files: every key is a declared parameter and every value is valid."""
 from pathlib import Path
 

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Tests of the message <-> array conversions (mvbayes_ros.ros.conversions)."""
 from dataclasses import dataclass
 import math

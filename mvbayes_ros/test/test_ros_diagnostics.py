@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Tests of the node diagnostics (mvbayes_ros.ros.diagnostics)."""
 from collections import Counter
 

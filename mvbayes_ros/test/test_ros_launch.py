@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Launch files, the RViz view and the package manifests, checked without running them.
 
 launch / launch_ros are not on PyPI, so the launch files are parsed (ast) rather than run: they

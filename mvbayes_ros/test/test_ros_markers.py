@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Tests of the skeleton markers (mvbayes_ros.ros.markers)."""
 from dataclasses import dataclass
 

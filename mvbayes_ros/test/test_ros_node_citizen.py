@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The tracker node as a ROS user runs it: renamed, namespaced, started wrongly, stopped.
 
 - Two trackers renamed and namespaced (``-r __node:=``, ``-r __ns:=``) with the shipped '/**'

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Tests of the tracker node's parameter table (mvbayes_ros.ros.parameters)."""
 from dataclasses import fields
 import typing

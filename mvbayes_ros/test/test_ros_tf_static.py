@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Camera poses on /tf_static: the transforms (ROS-free maths) and the latched message."""
 import json
 import subprocess

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The tracker node end to end over DDS, in its own process.
 
 This test process plays a 3-camera synthetic scene with two people (camera_info + part fields

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Tests of the ROS-free stamp synchroniser (mvbayes_ros.ros.sync)."""
 from mvbayes_ros.ros.sync import NANOSECONDS, StampSynchronizer
 import pytest

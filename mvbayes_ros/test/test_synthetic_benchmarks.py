@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The speed and tracking benchmarks on their synthetic scenes (tiny settings)."""
 import json
 

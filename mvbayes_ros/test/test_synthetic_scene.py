@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Tests of the synthetic studio: cameras, motion clips, rendering, noise and occlusion."""
 from pathlib import Path
 

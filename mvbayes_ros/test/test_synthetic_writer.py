@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The synthetic studio written in the Shelf detection layout reads back as the same fields."""
 import json
 

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """An image bag through replay -> tracker node (input_mode images) -> skeletons.
 
 A short MCAP bag (rosbags, as `ros2 bag record` would write it) holds a synthetic 3-camera

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """TF.js graph -> ONNX conversion: the default network and the converter's op semantics.
 
 Checked against:

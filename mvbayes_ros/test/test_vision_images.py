@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """sensor_msgs/Image decoding for the 2D network: encodings, padding, bad input."""
 from mvbayes_ros.vision.images import decode_image, decode_raw, encode_raw, ImageError
 import numpy as np

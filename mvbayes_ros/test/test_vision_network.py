@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The part-network runner: specs, the COCO -> 14-joint mapping, output geometry, batching.
 
 Most checks use the field codec (vision.field_codec): synthetic part fields written into

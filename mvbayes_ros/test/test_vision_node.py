@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The tracker node in image mode, end to end over DDS, in its own process.
 
 The node runs with ``input_mode: images`` and the field-codec network (vision.field_codec):

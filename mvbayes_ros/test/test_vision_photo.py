@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The default network on a real photo: confidence peaks on hand-checked joints.
 
 The photo is matplotlib's sample ``grace_hopper.jpg`` (512 x 600; the official US Navy portrait

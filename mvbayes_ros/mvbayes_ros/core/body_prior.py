@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Anatomical prior for joint refinement: limbs keep a plausible length.
 
 Random-search refinement moves every joint on its own. Where a joint's evidence is weak (one

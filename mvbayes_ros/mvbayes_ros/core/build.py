@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Build a tracker from a flat parameter dictionary (the node's parameters, a benchmark's flags).
 
 Keys: every `TrackerConfig` field, plus the model choices below. Unknown keys are an error, so a

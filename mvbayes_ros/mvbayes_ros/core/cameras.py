@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Calibrated pinhole cameras with lens distortion, batched over cameras and points.
 
 Convention: x_cam = R X + t (world -> camera), pixel = K * distort(x_cam / z). World frame:

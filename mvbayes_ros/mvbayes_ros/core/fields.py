@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Part fields: the observation the tracker consumes, per camera and per frame.
 
 Coordinate convention: a field cell (row r, column c) holds the value at image pixel

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Non-learned pose generator g: Gaussian samples around a pose, template-filled gaps."""
 import torch
 

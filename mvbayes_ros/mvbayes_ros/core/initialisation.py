@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Pose initialisation (paper Sec. 3.3): peaks -> pairwise triangulation -> clusters -> poses.
 
 Given confidence maps from which the tracked people have been removed, finds the part-map

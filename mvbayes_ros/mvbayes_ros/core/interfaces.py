@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The three pluggable parts of the filter, each with a learned and a non-learned variant.
 
 All arrays are torch float32 tensors on the tracker's device. Poses are in world

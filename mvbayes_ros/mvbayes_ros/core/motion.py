@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Non-learned motion models behind the MotionModel interface (the paper's ablations)."""
 import torch
 

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The observation model p(o_t | z_t): Eq. 6-8 of the paper, batched in torch.
 
 One `FrameObservation` holds a frame's part fields on the tracker's device and answers every

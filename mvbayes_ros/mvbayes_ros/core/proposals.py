@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Detection-driven joint proposals: put some samples' joints where the detections are.
 
 The filter's refinement is a local random search (a few centimetres). A joint it loses (a

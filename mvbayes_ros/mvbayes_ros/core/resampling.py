@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Stochastic universal sampling (SUS), vectorised over many weight vectors at once."""
 import torch
 

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The 14-joint body model shared by the whole project.
 
 Joint order is the order of the exporter's JSON and of every (..., 14, 3) array in the code.

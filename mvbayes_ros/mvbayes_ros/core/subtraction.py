@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Analytic confidence subtraction: mask the cells around tracked people's projected samples.
 
 The non-learned fallback of the paper's subtraction network (Sec. 3.3): every field cell within

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Two-view triangulation of batches of point pairs, with epipolar and reprojection checks."""
 import numpy as np
 

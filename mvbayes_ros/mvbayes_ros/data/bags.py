@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Convert a multi-camera dataset into a rosbag2 bag (MCAP) with the `rosbags` library.
 
 No ROS installation is needed: the project's own message types are registered in a rosbags

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """OpenPose BODY_25 detections and their mapping onto the project's 14-joint model.
 
 A `Body25Detections` holds one camera image's OpenPose output before grouping into people:

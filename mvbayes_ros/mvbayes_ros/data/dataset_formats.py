@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Readers for the public Shelf/Campus layouts that users bring (VoxelPose, mmpose releases).
 
 - `actorsGT.mat` (Belagiannis et al.): `actor3D` is 1 x actors, each a cell per frame holding

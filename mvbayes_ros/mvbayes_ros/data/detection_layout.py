@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """A recording in the Shelf detection layout: any cameras, frames and image size.
 
 A user's own recording (or a synthetic scene from `data.synthetic.write_detection_layout`) is a

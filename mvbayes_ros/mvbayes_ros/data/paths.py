@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Where the project's bundled data lives (the repository's top-level `data/` folder).
 
 Looked up in order: $MVBAYES_DATA_DIR; `data/` of the source checkout this module lies in (also

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Render dense part fields (confidence maps and PAFs) from sparse 2D evidence.
 
 Used for the Shelf detections (OpenPose candidates and their limb affinities) and for synthetic

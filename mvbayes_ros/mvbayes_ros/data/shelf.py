@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Readers for the Shelf benchmark as the 4D Association Graph repository lays it out.
 
 Layout of a Shelf folder (the files may also be gzip-compressed, with a `.gz` suffix):

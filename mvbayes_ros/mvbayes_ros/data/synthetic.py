@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Synthetic multi-camera studio: people from motion capture, cameras, part fields, ground truth.
 
 A scene places N people (motion clips with a random start, global yaw and position in a volume,

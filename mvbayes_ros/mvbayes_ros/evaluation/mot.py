@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """CLEAR MOT tracking scores (Bernardin and Stiefelhagen, EURASIP JIVP 2008), per joint and person.
 
 As in the seed paper's Table 2, a joint type (nose, wrists, ankles) is tracked like a point

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """PCP (percentage of correct parts) with the standard Shelf/Campus protocol.
 
 The protocol of Belagiannis et al. as the seed paper, mvpose and VoxelPose evaluate it:

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Learned models of the filter (torch) and the adapters to core/interfaces.py.
 
 - mocap: the positions format for training data, the Human3.6M 17 -> 14 joint mapping, split.

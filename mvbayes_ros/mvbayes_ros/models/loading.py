@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Save and load the learned models' weights files.
 
 A weights file is a torch pickle of plain data (loaded with weights_only=True):

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Motion model p(z_t | z_{t-1}): a GRU with Monte-Carlo dropout (paper Sec. 3.1).
 
 Each step normalises every sample by its own t-1 pose (Eq. 2-4), runs one GRU cell step on the

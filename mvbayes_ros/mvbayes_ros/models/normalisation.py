@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Pose normalisation of the motion model (paper Eq. 2-5), batched in torch.
 
 Eq. 2: x_hat = R (x - root), root = hip midpoint of the pose at t-1.

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Pose generator g: spawns the samples of a new track from one incomplete pose (Sec. 3.3).
 
 Input: the 14 joints centred on the mean of the visible joints (missing joints zeroed) plus the

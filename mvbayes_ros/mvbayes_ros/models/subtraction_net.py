@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Confidence-subtraction network: removes one tracked person's peak (paper Sec. 3.3, Fig. 4).
 
 For every (camera, joint) the adapter cuts a crop x crop cell window of the confidence map

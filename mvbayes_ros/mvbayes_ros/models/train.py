@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Train the learned models: ``train_models {motion,generator,subtraction,all} [options]``.
 
 Every run is reproducible from --seed (single-threaded CPU), writes a resumable checkpoint

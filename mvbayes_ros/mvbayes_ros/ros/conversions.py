@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Conversions between ROS messages and the ROS-free core's arrays.
 
 Also the one place that maps calibration camera names to ROS topic namespaces

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Diagnostics of the tracker node as a diagnostic_msgs/DiagnosticArray.
 
 One status per camera (input rate, messages received, rejected and missing from frames), one

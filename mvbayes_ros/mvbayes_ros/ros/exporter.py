@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """record: write the tracker's output to JSON Lines (and optionally a rosbag2 bag).
 
     record --output tracks.jsonl [--topic /skeletons] [--bag DIR]

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The tracker node's parameters that may change while it runs (``ros2 param set``).
 
 Only display, logging and reporting parameters are dynamic (ParameterSpec.dynamic); everything

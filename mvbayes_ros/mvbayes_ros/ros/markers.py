@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """RViz markers of the tracked skeletons: one SPHERE_LIST and one LINE_LIST per track.
 
 Markers of a track keep the namespace and id (= track ID) for the track's whole life, so RViz

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """What the ROS nodes of the package share, without the tracker's imports (no torch).
 
 The part_fields node imports only this, conversions and the vision code, so a machine that only

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The tracker node's ROS parameters: one table, declared with descriptors and validated.
 
 The tracking hyper-parameters are generated from the fields of ``core.tracker.TrackerConfig``

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The 2D part-field producer node ('mvbayes_part_fields', executable 'part_fields').
 
 Subscribes ``<ns>/image_raw`` (sensor_msgs/Image) of one or more cameras, runs the 2D network

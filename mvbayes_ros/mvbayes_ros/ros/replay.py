@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """replay: publish a rosbag2 bag on its topics with its timing, like `ros2 bag play`.
 
     replay BAG [--rate 1.0] [--start S] [--end E] [--loop] [--topics T ...]

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Start and stop a node like a well-behaved command: one clear line and exit 1, or exit 0.
 
 Start-up failures (a missing, unreadable, empty or malformed parameter file, an unknown ROS

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """
 Header-stamp synchroniser for N cameras (ROS-free; message_filters is not available here).
 

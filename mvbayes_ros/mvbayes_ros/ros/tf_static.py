@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The calibration's camera poses (and optionally the world frame's pose) on /tf_static.
 
 Frames (docs/frames.md): the calibration's world frame is ``world_frame``; each camera gets an

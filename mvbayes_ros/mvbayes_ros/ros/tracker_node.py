@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The multi-camera 3D pose tracker node ('mvbayes_tracker', executable 'tracker').
 
 Subscribes ``<ns>/part_fields`` (mvbayes_msgs/PartFields) and ``<ns>/camera_info``

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """What `shelf_benchmark` runs on: the dataset, its bag, its frames and its ground truth.
 
 Three kinds, one code path (a dataset in the Shelf detection layout, rendered into part fields,

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The benchmark picture: detections with tracked skeletons per camera, tracks over time."""
 from pathlib import Path
 from typing import Dict

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """convert_dataset: turn a multi-camera dataset into a rosbag2 MCAP bag of part fields.
 
     convert_dataset --dataset shelf --output out/shelf_bag

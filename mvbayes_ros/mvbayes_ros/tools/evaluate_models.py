@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Evaluate the shipped learned models: ``evaluate_models [--json PATH]``.
 
 - Motion GRU on the test subject (S11): mean per-joint error after 25 observed frames at

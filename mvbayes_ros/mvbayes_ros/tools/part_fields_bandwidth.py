@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """part_fields_bandwidth: bytes on the wire and accuracy cost of the part-field encodings.
 
     part_fields_bandwidth [--last-frame 450] [--runs 1] [--seed 0] [--output out/bandwidth.json]

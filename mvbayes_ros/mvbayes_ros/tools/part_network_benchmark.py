@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Speed and accuracy of the 2D part-field network versus its input size.
 
 Speed: for every network input width and camera count, one frame of C camera images

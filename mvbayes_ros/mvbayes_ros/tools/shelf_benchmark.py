@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """shelf_benchmark: a recording replayed through the tracker node, scored with PCP (and MOT).
 
     shelf_benchmark --output out/shelf_tracks.jsonl [--runs 10] [--seed 0]

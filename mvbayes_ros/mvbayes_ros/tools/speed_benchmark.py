@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Per-frame cost of the tracker versus the number of people and cameras.
 
 For every (people, cameras) setting a synthetic studio scene (ring of cameras, 1032 x 776 images,

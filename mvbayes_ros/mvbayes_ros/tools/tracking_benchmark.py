@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Tracking benchmark on the synthetic studio: CLEAR MOT per joint and person-level figures.
 
 The scene (defaults: 4 cameras, 6 people, 300 frames) has people entering and leaving at random

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Camera images -> part fields: a real OpenPose-style 2D network inside the pipeline.
 
 - tfjs_graph / onnx_export: read a TensorFlow.js graph model and rebuild it as ONNX.

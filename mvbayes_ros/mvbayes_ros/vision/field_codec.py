@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Images that carry part fields, and an ONNX "network" that reads them back.
 
 For testing the image path of the pipeline (decoding, batching, the onnxruntime call, the

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """sensor_msgs/Image -> (H, W, 3) uint8 array in the network's channel order.
 
 Encodings (names of sensor_msgs/image_encodings): rgb8, bgr8, rgba8, bgra8, mono8, mono16

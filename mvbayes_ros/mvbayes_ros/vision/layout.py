@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """What a 2D part-field network outputs, and how that maps onto the 14-joint model.
 
 A `PartNetworkSpec` describes an OpenPose-style network completely enough to run it and to

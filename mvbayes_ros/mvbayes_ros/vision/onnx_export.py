@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """TF.js graph model -> ONNX graph, for convolutional networks such as OpenPose.
 
 Supported ops: Placeholder (one NHWC float input), Const (weights), Conv2D,

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Run a part-field network with onnxruntime on all cameras of a frame at once.
 
 `PartNetwork(model_path).fields(images)` takes the decoded images of one frame (any sizes,

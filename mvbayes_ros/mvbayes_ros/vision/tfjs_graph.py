@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Reader of TensorFlow.js graph models (``model.json`` plus binary weight shards).
 
 A graph model is a TensorFlow GraphDef written as JSON (``modelTopology.node``) and a weights
