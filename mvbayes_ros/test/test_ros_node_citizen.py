@@ -243,3 +243,20 @@ def test_segment_pattern_matches_fast_dds_names():
     line = '7f00-7f10 rw-s 00000000 00:1a 99 /dev/shm/fastrtps_b27705ac8864aae9'
     assert SEGMENT.search(line).group(1) == '/dev/shm/fastrtps_b27705ac8864aae9'
     assert SEGMENT.search('7f00-7f10 rw-s 0 0 0 /dev/shm/fastrtps_port7000') is None
+
+
+def test_part_fields_node_rejects_unknown_parameters_too():
+    from mvbayes_ros.ros.part_fields_node import declare
+    from mvbayes_ros.ros.startup import StartupError
+    from rclpy.parameter import Parameter
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = Node('part_fields_params', context=context, parameter_overrides=[
+        Parameter('cameras', value=['0']), Parameter('encodng', value='uint8')])
+    try:
+        with pytest.raises(StartupError, match="unknown parameter 'encodng' "
+                                               r'\(did you mean encoding'):
+            declare(node)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
