@@ -57,7 +57,7 @@ def tracker_node(context, extra_parameter_files=()):
     return Node(package='mvbayes_ros', executable='tracker', name=value('node_name'),
                 namespace=value('namespace'), output='screen', emulate_tty=True,
                 parameters=files + [overrides],
-                arguments=['--ros-args', '--log-level', value('log_level')])
+                ros_arguments=['--log-level', value('log_level')])
 
 
 def dds_profile_actions(context):
