@@ -199,3 +199,31 @@ def test_runtime_imports_are_declared_dependencies():
                          ids=lambda p: p.name)
 def test_xml_files_are_well_formed(path):
     ElementTree.parse(path)
+
+
+@pytest.mark.parametrize('dataset', ['shelf', 'campus'])
+def test_tracker_launch_starts_the_node_where_launch_is_installed(dataset):
+    """With an apt ROS (launch and launch_ros installed), run the launch file for real."""
+    pytest.importorskip('launch_ros.actions', reason='launch_ros is not installed (PyPI)')
+    import threading
+    import time
+    import launch
+    from launch.launch_description_sources import PythonLaunchDescriptionSource
+    exits = []
+    began = time.monotonic()
+    service = launch.LaunchService(argv=[])
+    service.include_launch_description(launch.LaunchDescription([
+        launch.actions.RegisterEventHandler(launch.event_handlers.OnProcessExit(
+            on_exit=lambda event, context: exits.append(
+                (event.returncode, time.monotonic() - began)))),
+        launch.actions.IncludeLaunchDescription(
+            PythonLaunchDescriptionSource(str(LAUNCH / 'tracker.launch.py')),
+            launch_arguments=[('namespace', 'launch_test'), ('dataset', dataset)])]))
+    timer = threading.Timer(20.0, service.shutdown)
+    timer.start()
+    try:
+        service.run()
+    finally:
+        timer.cancel()
+    # The node ran until the launch service stopped it, then exited cleanly.
+    assert len(exits) == 1 and exits[0][0] == 0 and exits[0][1] > 19.0, exits
