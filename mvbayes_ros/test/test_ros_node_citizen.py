@@ -260,3 +260,26 @@ def test_part_fields_node_rejects_unknown_parameters_too():
     finally:
         node.destroy_node()
         rclpy.shutdown(context=context)
+
+
+def test_part_fields_diagnostics_carry_the_nodes_real_name():
+    from mvbayes_ros.ros.part_fields_node import PartFieldsNode
+    from mvbayes_ros.vision.model_store import default_model_path
+    from rclpy.parameter import Parameter
+    if not Path(default_model_path()).is_file():
+        pytest.skip('no 2D network (bash scripts/setup.sh converts it)')
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = PartFieldsNode(context=context, namespace='/robot3',
+                          parameter_overrides=[Parameter('cameras', value=['0'])])
+    published = []
+    node.diagnostics_pub.publish = published.append
+    try:
+        node._publish_diagnostics()
+        topic = node._field_pubs['0'].topic_name
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    assert topic == '/robot3/cam0/part_fields'
+    assert {s.name for s in published[0].status} == {'robot3/mvbayes_part_fields: camera 0',
+                                                    'robot3/mvbayes_part_fields: network'}

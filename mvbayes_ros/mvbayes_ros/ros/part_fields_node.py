@@ -197,6 +197,8 @@ class PartFieldsNode(Node):
         except (ValueError, ParameterException) as err:
             raise StartupError(f'invalid parameters: {err}') from err
         self.values = values
+        # Diagnostics names follow the node's real name (namespace included, as renamed).
+        self.diagnostics_name = self.get_fully_qualified_name().lstrip('/')
         self.cameras = [str(c) for c in values['cameras']]
         path = values['part_network_model_path']
         if not path:
@@ -313,7 +315,7 @@ class PartFieldsNode(Node):
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
         for camera in self.cameras:
-            status = DiagnosticStatus(name=f'{NODE_NAME}: camera {camera}',
+            status = DiagnosticStatus(name=f'{self.diagnostics_name}: camera {camera}',
                                       hardware_id=str(camera))
             drops = {reason: n for (c, reason), n in self.dropped.items() if c == camera}
             status.level = DiagnosticStatus.WARN if drops else DiagnosticStatus.OK
@@ -329,7 +331,8 @@ class PartFieldsNode(Node):
             ] + [KeyValue(key=f'dropped_{reason}', value=str(n))
                  for reason, n in sorted(drops.items())]
             array.status.append(status)
-        network = DiagnosticStatus(name=f'{NODE_NAME}: network', hardware_id=NODE_NAME,
+        network = DiagnosticStatus(name=f'{self.diagnostics_name}: network',
+                                   hardware_id=self.diagnostics_name,
                                    level=DiagnosticStatus.OK)
         times = list(self._network_ms)
         latencies = list(self._latency_ms)
