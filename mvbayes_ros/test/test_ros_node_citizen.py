@@ -283,3 +283,34 @@ def test_part_fields_diagnostics_carry_the_nodes_real_name():
     assert topic == '/robot3/cam0/part_fields'
     assert {s.name for s in published[0].status} == {'robot3/mvbayes_part_fields: camera 0',
                                                     'robot3/mvbayes_part_fields: network'}
+
+
+def test_display_parameters_change_a_running_tracker(tmp_path):
+    from mvbayes_ros.ros.tracker_node import TrackerNode
+    from rclpy.parameter import Parameter
+    rig = make_ring_rig(2, image_size=IMAGE_SIZE)
+    write_calibration(rig, tmp_path / 'calibration.json')
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = TrackerNode(context=context, parameter_overrides=[
+        Parameter('cameras', value=[c.name for c in rig.cameras]),
+        Parameter('calibration_file', value=str(tmp_path / 'calibration.json')),
+        Parameter('motion_model', value='constant_velocity'),
+        Parameter('pose_generator', value='gaussian'), Parameter('publish_tf', value=False)])
+    try:
+        results = node.set_parameters([
+            Parameter('confidence_threshold', value=0.45), Parameter('marker_labels', value=False),
+            Parameter('marker_lifetime', value=2.5), Parameter('diagnostics_period', value=0.25),
+            Parameter('warning_throttle_period', value=1.5)])
+        assert all(r.successful for r in results), results
+        assert node.confidence_threshold == node.markers.confidence_threshold == 0.45
+        assert node.markers.labels is False
+        assert (node.markers.lifetime.sec, node.markers.lifetime.nanosec) == (2, 500_000_000)
+        assert node.diagnostics_timer.timer_period_ns == 250_000_000
+        assert node.warnings.period == 1.5
+        refused = node.set_parameters([Parameter('confidence_threshold', value=float('nan'))])
+        assert not refused[0].successful and node.confidence_threshold == 0.45
+        assert not node.set_parameters([Parameter('tracker.num_samples', value=7)])[0].successful
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)

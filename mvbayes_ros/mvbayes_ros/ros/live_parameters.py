@@ -4,38 +4,22 @@
 
 Only display, logging and reporting parameters are dynamic (ParameterSpec.dynamic); everything
 that shapes the tracker, its inputs or its topics is read-only, so a running filter never sees
-its configuration change under it. rclpy checks the type, range and read-only flag from the
-descriptors; this adds what descriptors cannot say (finite numbers) and applies the new values.
+its configuration change under it. rclpy checks every change against the descriptors (type,
+range, which also refuses NaN, and the read-only flag) before it is set; this applies the
+accepted values to the node's helpers.
 """
-import math
 from typing import Dict
-
-from rcl_interfaces.msg import SetParametersResult
 
 from .markers import _duration
 
 
-def check_update(parameters, dynamic_names) -> SetParametersResult:
-    """Accept the change unless a value is not finite or a parameter is not dynamic."""
-    for parameter in parameters:
-        if parameter.name not in dynamic_names:
-            continue  # read-only ones are refused by rclpy before this callback
-        value = parameter.value
-        if isinstance(value, float) and not math.isfinite(value):
-            return SetParametersResult(successful=False,
-                                       reason=f'{parameter.name} must be finite, got {value}')
-    return SetParametersResult(successful=True)
-
-
 class LiveParameters:
-    """Register the set-parameter callbacks of a TrackerNode and apply accepted changes."""
+    """Apply the accepted changes of a TrackerNode's dynamic parameters."""
 
     def __init__(self, node, dynamic_names):
-        """Register on node: validate before, apply after a successful set."""
+        """Register on node, after its parameters are declared (declaring calls it too)."""
         self.node = node
         self.dynamic_names = frozenset(dynamic_names)
-        node.add_on_set_parameters_callback(
-            lambda parameters: check_update(parameters, self.dynamic_names))
         node.add_post_set_parameters_callback(self.apply)
 
     def apply(self, parameters):
