@@ -281,8 +281,8 @@ def test_part_fields_diagnostics_carry_the_nodes_real_name():
         node.destroy_node()
         rclpy.shutdown(context=context)
     assert topic == '/robot3/cam0/part_fields'
-    assert {s.name for s in published[0].status} == {'robot3/mvbayes_part_fields: camera 0',
-                                                    'robot3/mvbayes_part_fields: network'}
+    names = {s.name for s in published[0].status}
+    assert names == {'robot3/mvbayes_part_fields: camera 0', 'robot3/mvbayes_part_fields: network'}
 
 
 def test_display_parameters_change_a_running_tracker(tmp_path):
