@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Packaging of the mvbayes_ros ament_python package."""
 from glob import glob
 import os
@@ -52,6 +54,9 @@ setup(
         ('share/' + PACKAGE_NAME, ['package.xml']),
         ('share/' + PACKAGE_NAME + '/config',
          sorted(glob('config/*.yaml') + glob('config/*.xml'))),
+        ('share/' + PACKAGE_NAME + '/launch', sorted(glob('launch/*.launch.py'))),
+        ('share/' + PACKAGE_NAME + '/rviz', sorted(glob('rviz/*.rviz'))),
+        ('share/' + PACKAGE_NAME, ['LICENSE']),
     ] + bundled_data_files(),
     install_requires=['setuptools'],
     zip_safe=False,
@@ -61,7 +66,7 @@ setup(
     license='MIT',
     entry_points={
         'console_scripts': [
-            'tracker = mvbayes_ros.ros.tracker_node:main',
+            'tracker = mvbayes_ros.ros.startup:tracker_main',
             'replay = mvbayes_ros.ros.replay:main',
             'record = mvbayes_ros.ros.exporter:main',
             'shelf_benchmark = mvbayes_ros.tools.shelf_benchmark:main',
@@ -71,7 +76,7 @@ setup(
             'convert_dataset = mvbayes_ros.tools.convert_dataset:main',
             'tracking_benchmark = mvbayes_ros.tools.tracking_benchmark:main',
             'part_network_benchmark = mvbayes_ros.tools.part_network_benchmark:main',
-            'part_fields = mvbayes_ros.ros.part_fields_node:main',
+            'part_fields = mvbayes_ros.ros.startup:part_fields_main',
             'part_fields_bandwidth = mvbayes_ros.tools.part_fields_bandwidth:main',
             'soak_benchmark = mvbayes_ros.tools.soak_benchmark:main',
         ],

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Shared pieces of the test_distributed_* tests: a scene, processes, a player and consumer.
 
 The pipeline is the distributed one of docs/distributed.md: one ``part_fields`` producer
@@ -152,7 +154,7 @@ class Player:
         self.skeletons = []
         self.diagnostics = []
         self.fields = {n: [] for n in scene.namespaces}
-        self.node.create_subscription(TrackedSkeletonArray, '/mvbayes/skeletons',
+        self.node.create_subscription(TrackedSkeletonArray, '/skeletons',
                                       self.skeletons.append, qos)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
                                       qos)

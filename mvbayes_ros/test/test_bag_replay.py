@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Replay and record as separate processes over DDS, on small hand-made bags."""
 import json
 import os
@@ -15,7 +17,7 @@ pytest.importorskip('mvbayes_msgs.msg', reason='needs the colcon-built mvbayes_m
                     '(source scripts/env.sh)')
 
 PACKAGE_SOURCE_DIR = Path(__file__).resolve().parents[1]
-TOPIC = '/mvbayes/skeletons'
+TOPIC = '/skeletons'
 
 
 def _env():

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The distributed pipeline across a network: hosts made of Linux network namespaces.
 
 Two namespaces stand for two machines, each joined by a veth pair to a bridge in this
@@ -167,7 +169,7 @@ def play(workdir: str, out: str, tracker_netns: str, tracker_interface: str):
         player.wait_until(
             lambda: all(p.get_subscription_count() for p in player.image_pubs)
             and all(node.count_subscribers(f'/{n}/part_fields') >= 2 for n in scene.namespaces)
-            and node.count_publishers('/mvbayes/skeletons'),
+            and node.count_publishers('/skeletons'),
             STARTUP_TIMEOUT_S, 'producer and tracker across the namespaces')
         player.spin_for(0.5)
         rx_before = rx_bytes()

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The tracker node end to end over DDS, in its own process.
 
 This test process plays a 3-camera synthetic scene with two people (camera_info + part fields
@@ -83,9 +85,9 @@ def run(tmp_path_factory):
     executor.add_node(player)
     results = {'skeletons': [], 'markers': [], 'diagnostics': []}
     qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-    player.create_subscription(TrackedSkeletonArray, '/mvbayes/skeletons',
+    player.create_subscription(TrackedSkeletonArray, '/skeletons',
                                results['skeletons'].append, qos)
-    player.create_subscription(MarkerArray, '/mvbayes/markers', results['markers'].append, qos)
+    player.create_subscription(MarkerArray, '/markers', results['markers'].append, qos)
     player.create_subscription(DiagnosticArray, '/diagnostics', results['diagnostics'].append,
                                10)
     field_pubs = [player.create_publisher(PartFieldsMsg, f'/{n}/part_fields', qos)

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The tracker node in image mode, end to end over DDS, in its own process.
 
 The node runs with ``input_mode: images`` and the field-codec network (vision.field_codec):
@@ -86,7 +88,7 @@ def run(tmp_path_factory):
     executor.add_node(player)
     results = {'skeletons': [], 'diagnostics': []}
     qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-    player.create_subscription(TrackedSkeletonArray, '/mvbayes/skeletons',
+    player.create_subscription(TrackedSkeletonArray, '/skeletons',
                                results['skeletons'].append, qos)
     player.create_subscription(DiagnosticArray, '/diagnostics', results['diagnostics'].append,
                                10)
