@@ -432,7 +432,7 @@ def test_node_process_survives_unknown_topics_wrong_types_and_a_jumping_clock(sc
     executor.add_node(player)
     qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
     skeletons, diagnostics = [], []
-    player.create_subscription(TrackedSkeletonArray, '/mvbayes/skeletons', skeletons.append, qos)
+    player.create_subscription(TrackedSkeletonArray, '/skeletons', skeletons.append, qos)
     player.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
     namespaces = [camera_namespace(n) for n in scene.names]
     field_pubs = [player.create_publisher(PartFieldsMsg, f'/{n}/part_fields', qos)

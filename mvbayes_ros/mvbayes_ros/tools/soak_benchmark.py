@@ -6,7 +6,7 @@
 Three processes, as in real use: `replay --loop` (the Shelf bag of shelf_benchmark, frames
 300..450, at 25 Hz x `--rate`, not in lock step: a node that cannot keep up drops frames and
 must say so), the tracker node (config/default.yaml + config/shelf.yaml) and this process,
-which listens to /mvbayes/skeletons and /diagnostics and samples the node's resident memory
+which listens to /skeletons and /diagnostics and samples the node's resident memory
 (VmRSS of /proc/PID/status) every `--sample-period` seconds. `--duration` counts from the
 first skeletons the node publishes (start-up, loading the models, is not part of it).
 
@@ -74,7 +74,7 @@ class Listener:
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from std_msgs.msg import Header
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        node.create_subscription(TrackedSkeletonArray, '/mvbayes/skeletons', self._on_skeletons,
+        node.create_subscription(TrackedSkeletonArray, '/skeletons', self._on_skeletons,
                                  qos)
         node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
         # The replay's frame markers: what it sent, and where each bag loop starts.
