@@ -17,7 +17,7 @@ def test_parse_param_uses_yaml_values():
     assert bench.parse_param('motion_model:=zero_velocity') == ('motion_model', 'zero_velocity')
     assert bench.parse_param('world_bounds:=[0, 1]') == ('world_bounds', [0, 1])
     with pytest.raises(ValueError, match='name:=value'):
-        bench.parse_param('eps=0.2')
+        bench.parse_param('eps')
     with pytest.raises(ValueError, match='no name'):
         bench.parse_param(':=3')
 

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 # The non-learned models: these tests check the benchmarks, not the shipped weights.
-FALLBACK_MODELS = ['--param', 'motion_model="gaussian"', '--param', 'pose_generator="gaussian"']
+FALLBACK_MODELS = ['--param', 'motion_model:=gaussian', '--param', 'pose_generator:=gaussian']
 
 
 def test_person_slope_is_the_least_squares_line():

@@ -65,6 +65,7 @@ import numpy as np
 
 from . import benchmark_datasets as datasets
 from .benchmark_datasets import config_dir, frame_inputs, quantise_uint8  # noqa: F401
+from .cli_params import add_param_argument, parse_param, parse_params  # noqa: F401
 from ..core.skeleton import JOINT_INDEX, JOINT_NAMES, NUM_JOINTS
 from ..data import bags
 from ..evaluation.pcp import evaluate_pcp, PCPResult
@@ -89,21 +90,6 @@ class RunResult:
 
 
 # -- parameters -------------------------------------------------------------------------------
-
-def parse_param(text: str):
-    """Parse 'name:=value' (value in YAML syntax: 0.5, true, gru, [1, 2])."""
-    import yaml
-    if ':=' not in text:
-        raise ValueError(f'--param expects name:=value, got {text!r}')
-    name, value = text.split(':=', 1)
-    name = name.strip()
-    if not name:
-        raise ValueError(f'--param {text!r} has no name')
-    try:
-        return name, yaml.safe_load(value)
-    except yaml.YAMLError as err:
-        raise ValueError(f'--param {text!r}: bad value: {err}') from err
-
 
 def node_parameter_args(params: Dict[str, object]) -> List[str]:
     """ROS arguments for the tracker node: TrackerConfig fields get the 'tracker.' prefix."""
@@ -581,7 +567,7 @@ def build_parser():
                         help="extra node parameter file, after the dataset's (repeatable)")
     parser.add_argument('--runs', type=int, default=1, help='runs with seeds seed, seed+1, ..')
     parser.add_argument('--seed', type=int, default=0)
-    parser.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE')
+    add_param_argument(parser)
     parser.add_argument('--figure', help='write the picture here (PNG)')
     parser.add_argument('--summary', help='write a JSON summary here')
     parser.add_argument('--in-process', action='store_true', help='core tracker, no ROS')
@@ -644,7 +630,7 @@ def main(argv=None) -> int:
     """Entry point."""
     args = build_parser().parse_args(argv)
     try:
-        params = dict(parse_param(p) for p in args.param)
+        params = parse_params(args.param)
         if args.runs < 1:
             raise ValueError('--runs must be >= 1')
         for path in args.params_file:

@@ -9,7 +9,7 @@ alive, an arithmetic floor (motion-model FLOPs and bilinear lookups at this mach
 rates), the machine's core count and, per camera count, the least-squares per-additional-person
 slope and how linear it stays.
 
-    speed_benchmark [--quick] [--json PATH] [--people 1 2 4] [--cameras 5] [--param key=value]
+    speed_benchmark [--quick] [--json PATH] [--people 1 2 4] [--cameras 5] [--param name:=value]
 """
 import argparse
 import json
@@ -23,6 +23,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 import torch
 
+from .cli_params import add_param_argument, parse_params
 from ..core.build import build_tracker
 from ..core.skeleton import NUM_JOINTS, NUM_LIMBS
 from ..data.synthetic import make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene
@@ -189,19 +190,6 @@ def format_table(records: Sequence[dict]) -> str:
     return '\n'.join(lines)
 
 
-def _parse_params(pairs: Sequence[str]) -> dict:
-    params = {}
-    for pair in pairs:
-        key, sep, value = pair.partition('=')
-        if not sep:
-            raise SystemExit(f'--param expects key=value, got {pair!r}')
-        try:
-            params[key] = json.loads(value)
-        except json.JSONDecodeError:
-            params[key] = value  # a plain string, e.g. a path
-    return params
-
-
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the benchmark grid and print (and optionally write) the results."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
@@ -213,8 +201,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--warmup', type=int, default=5, help='untimed first frames')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--threads', type=int, help='torch intra-op threads')
-    parser.add_argument('--param', action='append', default=[], metavar='KEY=VALUE',
-                        help='tracker parameter override (JSON value), repeatable')
+    add_param_argument(parser)
     parser.add_argument('--json', metavar='PATH', help='write the records as a JSON list')
     args = parser.parse_args(argv)
     if args.threads:
@@ -222,7 +209,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     people = args.people or (QUICK_PEOPLE if args.quick else PEOPLE)
     cameras = args.cameras or (QUICK_CAMERAS if args.quick else CAMERAS)
     frames = args.frames or (10 if args.quick else 30)
-    params = _parse_params(args.param)
+    try:
+        params = parse_params(args.param)
+    except ValueError as err:
+        parser.error(str(err))
 
     info = machine()
     print(f'machine: {info["cpu_count"]} cores ({info["usable_cores"]} usable), torch '

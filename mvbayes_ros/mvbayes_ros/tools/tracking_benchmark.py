@@ -12,7 +12,7 @@ per 1000 person-frames.
 
     tracking_benchmark [--frames 300] [--people 6] [--cameras 4] [--seed 0] [--scenes 5]
                        [--max-joint-std 0.1] [--include-lost] [--json PATH]
-                       [--write-dataset DIR] [--param key=value]
+                       [--write-dataset DIR] [--param name:=value]
 
 The goal is checked on the mean over `--scenes` scenes (seeds seed, seed + 1, ...): one
 scene's MOTA swings by +-0.2 with who walks where.
@@ -25,7 +25,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .speed_benchmark import _parse_params, make_tracker
+from .cli_params import add_param_argument, parse_params
+from .speed_benchmark import make_tracker
 from ..data.synthetic import (make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene,
                               write_detection_layout)
 from ..evaluation.mot import (evaluate_tracking, JOINT_THRESHOLD_M, predictions_from_estimates,
@@ -164,8 +165,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                         help='scenes with seeds seed, seed + 1, ...; the goal is on their mean')
     parser.add_argument('--hide-events', type=int, default=2,
                         help='spells per person seen by one camera only (15 frames each)')
-    parser.add_argument('--param', action='append', default=[], metavar='KEY=VALUE',
-                        help='tracker parameter override (JSON value), repeatable')
+    add_param_argument(parser)
     parser.add_argument('--confirmed-only', action='store_true',
                         help='score only confirmed tracks of the tracking run')
     parser.add_argument('--max-joint-std', type=float, default=MAX_JOINT_STD, metavar='M',
@@ -181,7 +181,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = parser.parse_args(argv)
     if args.scenes < 1:
         parser.error('--scenes must be >= 1')
-    params = _parse_params(args.param)
+    try:
+        params = parse_params(args.param)
+    except ValueError as err:
+        parser.error(str(err))
 
     seeds = range(args.seed, args.seed + args.scenes)
     scenes = {seed: run_scene(args, params, seed) for seed in seeds}
