@@ -3,6 +3,7 @@ import json
 import os
 
 from mvbayes_ros.core.skeleton import NUM_JOINTS
+from mvbayes_ros.data.paths import find_mocap_file
 from mvbayes_ros.models import loading, mocap, train
 from mvbayes_ros.models.motion_gru import evaluate_forecast, forecast_windows, MotionGRU
 from mvbayes_ros.models.pose_generator import PoseGeneratorNet
@@ -17,9 +18,10 @@ def _held_out_clips():
         from mvbayes_ros.data.synthetic import load_motion_clips
         return load_motion_clips()
     except (ImportError, FileNotFoundError):
-        if not os.path.exists(mocap.DEFAULT_H36M_PATH):
+        source = find_mocap_file()
+        if source is None:
             pytest.skip('no held-out motion capture available')
-        return list(mocap.load_positions(mocap.DEFAULT_H36M_PATH, ['S11']).values())
+        return list(mocap.load_positions(str(source), ['S11']).values())
 
 
 def test_shipped_weights_load_and_are_small():

@@ -1,9 +1,8 @@
 """Tests of the synthetic studio: cameras, motion clips, rendering, noise and occlusion."""
-from pathlib import Path
-
 from mvbayes_ros.core.cameras import CameraRig
 from mvbayes_ros.core.skeleton import JOINT_INDEX, LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
 from mvbayes_ros.data import synthetic
+from mvbayes_ros.data.paths import find_mocap_file
 from mvbayes_ros.data.synthetic import NoiseConfig, SceneConfig, SyntheticScene
 import numpy as np
 import pytest
@@ -65,9 +64,10 @@ def test_motion_clips_are_compact_plausible_and_attributed():
 
 
 def test_clips_follow_the_models_mapping():
-    source = Path('/work/shared/data/mocap/h36m_positions_25fps.npz')
-    if not source.exists():
-        pytest.skip('Human3.6M positions are only on the development machines')
+    source = find_mocap_file()
+    if source is None:
+        pytest.skip('no Human3.6M positions file (data.paths.mocap_file: MVBAYES_MOCAP_FILE or '
+                    'data/mocap/)')
     from mvbayes_ros.models.mocap import h36m_to_model_joints
     with np.load(synthetic.MOTION_CLIPS_PATH) as data:
         names, lengths = list(data['names']), data['lengths']

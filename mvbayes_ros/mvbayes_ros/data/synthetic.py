@@ -637,7 +637,7 @@ def _body25_detections(frame: SyntheticFrame, cam: int, mid_hip_uv: np.ndarray, 
 
 def write_detection_layout(scene: SyntheticScene, out_dir, frames: Optional[Sequence[int]] = None,
                            write_ground_truth: bool = True):
-    """Write a scene in the Shelf detection layout (see ../shared/data/README.md).
+    """Write a scene in the Shelf detection layout (docs/data_formats.md).
 
     `calibration.json` (per camera K, RT, imgSize), `detections/<camera>.txt` with OpenPose
     BODY_25 candidates (normalised to [0, 1] by (width - 1, height - 1)) and per BODY_25 limb a

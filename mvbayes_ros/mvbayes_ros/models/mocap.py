@@ -10,8 +10,8 @@ CMU use the sub-dataset or subject). Accepted joint sets:
 
 - the 14 joints of ``core.skeleton.JOINT_NAMES``, in any order (a user's own capture,
   AMASS or CMU exported to these names);
-- the 17 Human3.6M joints of ``../shared/data/mocap/h36m_positions_25fps.npz``, mapped to the 14
-  joints as below.
+- the 17 Human3.6M joints of ``h36m_positions_25fps.npz`` (docs/data_formats.md; found by
+  `data.paths.mocap_file`), mapped to the 14 joints as below.
 
 Sequences at another frame rate are resampled linearly to 25 fps, the rate of Shelf and of the
 paper's Human3.6M training (Sec. 3.1).
@@ -46,7 +46,6 @@ FPS = 25.0
 TRAIN_SUBJECTS = ('S1', 'S6', 'S7', 'S8', 'S9')
 VALIDATION_SUBJECTS = ('S5',)
 TEST_SUBJECTS = ('S11',)
-DEFAULT_H36M_PATH = '/work/shared/data/mocap/h36m_positions_25fps.npz'
 
 H36M_JOINT_NAMES = (
     'pelvis', 'right_hip', 'right_knee', 'right_ankle', 'left_hip', 'left_knee', 'left_ankle',

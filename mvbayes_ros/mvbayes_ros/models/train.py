@@ -19,6 +19,7 @@ import torch
 from tqdm import tqdm
 
 from . import mocap
+from ..data.paths import mocap_file
 from .loading import save_weights
 from .motion_gru import evaluate_forecast, forecast_windows, MotionGRU
 from .pose_generator import evaluate_generator, PoseGeneratorNet
@@ -184,7 +185,9 @@ def parser() -> argparse.ArgumentParser:
     top.add_argument('--seed', type=int, default=0)
     top.add_argument('--out', default='models_out', help='output directory')
     top.add_argument('--resume', action='store_true', help='continue from <out>/<model>.ckpt')
-    top.add_argument('--data', default=mocap.DEFAULT_H36M_PATH, help='positions .npz file')
+    top.add_argument('--data', default=None,
+                     help='positions .npz file (default: $MVBAYES_MOCAP_FILE, else '
+                     'data/mocap/h36m_positions_25fps.npz; format: docs/data_formats.md)')
     top.add_argument('--train-groups', nargs='+', default=list(mocap.TRAIN_SUBJECTS))
     top.add_argument('--val-groups', nargs='+', default=list(mocap.VALIDATION_SUBJECTS))
     top.add_argument('--warmup', type=int, default=15, help='motion: teacher-forced frames')
@@ -211,6 +214,8 @@ def run(argv=None) -> dict:
     """Train the models named on the command line argv; return their evaluation figures."""
     args = parser().parse_args(argv)
     kinds = ('motion', 'generator', 'subtraction') if args.model == 'all' else (args.model,)
+    if any(kind != 'subtraction' for kind in kinds):  # subtraction trains on synthetic crops
+        args.data = str(mocap_file(args.data))
     given = {k: getattr(args, k) for k in DEFAULTS['motion']}
     results = {}
     for kind in kinds:
@@ -223,8 +228,12 @@ def run(argv=None) -> dict:
 
 
 def main(argv=None) -> int:
-    """Entry point of the train_models console script (exit status 0)."""
-    run(argv)
+    """Entry point of the train_models console script (exit 2: missing or bad data)."""
+    try:
+        run(argv)
+    except (FileNotFoundError, ValueError) as err:
+        print(f'train_models: error: {err}', file=sys.stderr)
+        return 2
     return 0
 
 

@@ -21,14 +21,14 @@ import torch
 
 from ..core.skeleton import JOINT_INDEX, NUM_JOINTS
 from ..core.subtraction import AnalyticSubtractor
+from ..data.paths import mocap_file, shelf_root
 from ..models import mocap
 from ..models.loading import DEFAULT_WEIGHTS, load_network
 from ..models.motion_gru import evaluate_forecast, forecast_windows, GRUMotionModel, MotionGRU
 from ..models.pose_generator import evaluate_generator
 from ..models.subtraction_net import evaluate_subtraction, LearnedSubtractor
 
-DEFAULT_SHELF = '/work/shared/data/shelf'
-# Shelf ground-truth joint order (data/README): 0 R ankle, 1 R knee, 2 R hip, 3 L hip, 4 L knee,
+# Shelf ground-truth joint order (docs/data_formats.md): 0 R ankle, 1 R knee, 2 R hip, 3 L hip, 4 L knee,
 # 5 L ankle, 6 R wrist, 7 R elbow, 8 R shoulder, 9 L shoulder, 10 L elbow, 11 L wrist.
 _SHELF_GT_TO_MODEL = {'left_hip': 3, 'left_knee': 4, 'left_ankle': 5, 'right_hip': 2,
                       'right_knee': 1, 'right_ankle': 0, 'left_shoulder': 9, 'left_elbow': 10,
@@ -52,7 +52,7 @@ def shelf_model_joints(gt_joints: np.ndarray, with_nose: bool = False) -> np.nda
     return out
 
 
-def shelf_motion_sequences(root=DEFAULT_SHELF, min_frames=35):
+def shelf_motion_sequences(root, min_frames=35):
     """Ground-truth tracks of the Shelf actors (frames 300-450) as (frames, 14, 3) runs."""
     from ..data.shelf import load_shelf
     truth = load_shelf(root).ground_truth
@@ -72,7 +72,7 @@ def shelf_motion_sequences(root=DEFAULT_SHELF, min_frames=35):
     return runs
 
 
-def evaluate_on_shelf(subtractors, root=DEFAULT_SHELF, frame_step=10, num_samples=100,
+def evaluate_on_shelf(subtractors, root, frame_step=10, num_samples=100,
                       noise_m=0.03, match_px=20.0, seed=0):
     """Measure removed / kept peaks of each subtractor on maps rendered from Shelf detections.
 
@@ -188,9 +188,12 @@ def parser():
     top.add_argument('--motion', default=DEFAULT_WEIGHTS['motion_gru'])
     top.add_argument('--generator', default=DEFAULT_WEIGHTS['pose_generator'])
     top.add_argument('--subtraction', default=DEFAULT_WEIGHTS['subtraction'])
-    top.add_argument('--data', default=mocap.DEFAULT_H36M_PATH, help='positions .npz file')
+    top.add_argument('--data', default=None,
+                     help='positions .npz file (default: $MVBAYES_MOCAP_FILE, else '
+                     'data/mocap/h36m_positions_25fps.npz; format: docs/data_formats.md)')
     top.add_argument('--test-groups', nargs='+', default=list(mocap.TEST_SUBJECTS))
-    top.add_argument('--shelf', default=DEFAULT_SHELF, help='Shelf folder ("" to skip)')
+    top.add_argument('--shelf', default=None,
+                     help='Shelf folder (default: the bundled data/shelf; "" to skip)')
     top.add_argument('--seed', type=int, default=0)
     top.add_argument('--threads', type=int, default=1, help='torch CPU threads')
     top.add_argument('--timing', action='store_true',
@@ -203,6 +206,9 @@ def run(argv=None) -> dict:
     """Evaluate the models named on the command line argv; return the figures."""
     args = parser().parse_args(argv)
     torch.set_num_threads(args.threads)
+    args.data = str(mocap_file(args.data))
+    if args.shelf is None:
+        args.shelf = str(shelf_root())
     sequences = mocap.select(mocap.load_positions(args.data, args.test_groups),
                              args.test_groups)
     motion = load_network(args.motion, 'motion_gru')
@@ -243,8 +249,12 @@ def run(argv=None) -> dict:
 
 
 def main(argv=None) -> int:
-    """Entry point of the evaluate_models console script (exit status 0)."""
-    run(argv)
+    """Entry point of the evaluate_models console script (exit 2: missing or bad data)."""
+    try:
+        run(argv)
+    except (FileNotFoundError, ValueError) as err:
+        print(f'evaluate_models: error: {err}', file=sys.stderr)
+        return 2
     return 0
 
 

@@ -33,7 +33,7 @@ frames (the same uint8-quantised part fields the bag carries): fast ablations, n
 The bag (`--bag`; Shelf: out/shelf_bag, a DIR: beside `--output`) is built from the
 detections when missing, too short or (a DIR) made from other files. Shelf frames 300..450
 are tracked and scored: the frames with ground truth, with the standard protocol of
-../shared/data/README.md (`evaluation.pcp`): per actor A1, A3, aAvg and gAvg, per run and as
+docs/data_formats.md (`evaluation.pcp`): per actor A1, A3, aAvg and gAvg, per run and as
 mean and standard deviation over `--runs` seeds (seed, seed + 1, ...).
 Latency per frame: node mode, from the replay publishing a frame's last message to the
 recorder receiving the tracker's answer; in-process, the tracker's step time.
