@@ -63,17 +63,20 @@ def load_part_network(path: str, device: str, num_threads: int, user: str,
     Shared by the tracker's image mode and the part_fields node; raises StartupError saying
     what to set when the path is empty or the model cannot be loaded.
     """
-    from ..vision.model_store import default_model_path
+    from ..vision.model_store import default_model_path, missing_model_hint
     from ..vision.part_network import PartNetwork
+    # Without npm at setup the default network is missing: say so, and how to add it.
+    hint = missing_model_hint()
+    hint = f'; {hint}' if hint else ''
     if not path:
         raise StartupError(
             f'{user} needs the 2D part-field network: set part_network_model_path '
-            f'(scripts/setup.sh converts the default network to {default_model_path()})')
+            f'(scripts/setup.sh converts the default network to {default_model_path()}){hint}')
     try:
         return PartNetwork(resolve_calibration_path(path), device=device,
                            num_threads=num_threads, input_width=input_width or None)
     except (OSError, ValueError, ImportError) as err:
-        raise StartupError(f'{user} needs the 2D part-field network: {err}') from err
+        raise StartupError(f'{user} needs the 2D part-field network: {err}{hint}') from err
 
 
 def input_qos(reliability: str, depth: int) -> QoSProfile:
