@@ -1,6 +1,6 @@
 """shelf_benchmark: a recording replayed through the tracker node, scored with PCP (and MOT).
 
-    shelf_benchmark --output out/shelf_tracks.jsonl [--runs 10] [--seed 0]
+    shelf_benchmark [--output out/shelf/tracks.jsonl] [--runs 10] [--seed 0]
                     [--param name:=value ...] [--figure out/shelf.png] [--in-process]
     shelf_benchmark --dataset DIR --output out/mine.jsonl [--params-file mine.yaml]
     shelf_benchmark --dataset campus_synthetic --output out/campus.jsonl [--scene-seed 0]
@@ -552,7 +552,9 @@ def build_parser():
     """Return the command line parser."""
     parser = argparse.ArgumentParser(prog='shelf_benchmark', description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--output', required=True, help='JSON Lines of the (first) run')
+    parser.add_argument('--output', default=None,
+                        help='JSON Lines of the (first) run (default: out/<dataset>/'
+                        'tracks.jsonl, <dataset> shelf, campus_synthetic or the name of DIR)')
     parser.add_argument('--dataset', default='shelf', metavar='shelf|campus_synthetic|DIR',
                         help='what to track: the bundled Shelf session (default), the '
                         'synthetic Campus scene, or a folder in the Shelf detection layout')
@@ -626,9 +628,17 @@ def load_benchmark_dataset(args):
                                       not args.no_ground_truth, args.frame_rate)
 
 
+def default_output(dataset: str) -> Path:
+    """Tracks file when --output is not given: out/<dataset>/tracks.jsonl (git ignores out/)."""
+    name = dataset if dataset in ('shelf', 'campus_synthetic') else \
+        (Path(dataset).resolve().name or 'dataset')
+    return Path('out') / name / 'tracks.jsonl'
+
+
 def main(argv=None) -> int:
     """Entry point."""
     args = build_parser().parse_args(argv)
+    args.output = args.output or str(default_output(args.dataset))
     try:
         params = parse_params(args.param)
         if args.runs < 1:
