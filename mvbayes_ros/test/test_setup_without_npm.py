@@ -13,7 +13,7 @@ NPM_TOOLS = {'npm', 'npx', 'node', 'nodejs', 'corepack'}
 
 
 def _path_without_npm(tmp_path: Path) -> str:
-    """A PATH of one folder linking every command of the current PATH except npm and node."""
+    """Return a PATH of one folder linking every command of PATH except npm and node."""
     bin_dir = tmp_path / 'bin'
     bin_dir.mkdir()
     for folder in os.environ.get('PATH', '').split(os.pathsep):

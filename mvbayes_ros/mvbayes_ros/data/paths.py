@@ -50,7 +50,7 @@ def shelf_root() -> Path:
 
 
 def mocap_candidates(explicit: Optional[str] = None) -> List[Path]:
-    """The places `mocap_file` looks at, in order."""
+    """Return the places `mocap_file` looks at, in order."""
     if explicit:
         return [Path(explicit).expanduser()]
     places = []

@@ -19,11 +19,11 @@ import torch
 from tqdm import tqdm
 
 from . import mocap
-from ..data.paths import mocap_file
 from .loading import save_weights
 from .motion_gru import evaluate_forecast, forecast_windows, MotionGRU
 from .pose_generator import evaluate_generator, PoseGeneratorNet
 from .subtraction_net import evaluate_subtraction, SubtractionNet, synthetic_batch
+from ..data.paths import mocap_file
 
 FILE_NAMES = {'motion': 'motion_gru', 'generator': 'pose_generator',
               'subtraction': 'subtraction'}

@@ -28,8 +28,8 @@ from ..models.motion_gru import evaluate_forecast, forecast_windows, GRUMotionMo
 from ..models.pose_generator import evaluate_generator
 from ..models.subtraction_net import evaluate_subtraction, LearnedSubtractor
 
-# Shelf ground-truth joint order (docs/data_formats.md): 0 R ankle, 1 R knee, 2 R hip, 3 L hip, 4 L knee,
-# 5 L ankle, 6 R wrist, 7 R elbow, 8 R shoulder, 9 L shoulder, 10 L elbow, 11 L wrist.
+# Shelf ground-truth joint order (docs/data_formats.md): 0 R ankle, 1 R knee, 2 R hip, 3 L hip,
+# 4 L knee, 5 L ankle, 6 R wrist, 7 R elbow, 8 R shoulder, 9 L shoulder, 10 L elbow, 11 L wrist.
 _SHELF_GT_TO_MODEL = {'left_hip': 3, 'left_knee': 4, 'left_ankle': 5, 'right_hip': 2,
                       'right_knee': 1, 'right_ankle': 0, 'left_shoulder': 9, 'left_elbow': 10,
                       'left_wrist': 11, 'right_shoulder': 8, 'right_elbow': 7, 'right_wrist': 6}

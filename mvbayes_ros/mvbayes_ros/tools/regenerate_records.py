@@ -57,7 +57,7 @@ class Part:
     args: List[str]
 
     def command(self, result: Path, work: Path) -> List[str]:
-        """The command line as a user types it (tool name first)."""
+        """Return the command line as a user types it (tool name first)."""
         return [self.tool] + [a.replace(RESULT, _shown(result)).replace(WORK, _shown(work))
                               for a in self.args]
 
@@ -161,7 +161,7 @@ RECORDS: Dict[str, RecordSpec] = {spec.name: spec for spec in (
                'tracker seeds 0..2, in-process, config/campus.yaml; not a Campus result',
                '5 min', _campus_parts),
     RecordSpec('tracking_studio', 'tracking_studio.json', 'synthetic studio, CLEAR MOT: '
-               'shipped defaults on scenes 0-4 (and initialisation only), the last release\'s '
+               "shipped defaults on scenes 0-4 (and initialisation only), the last release's "
                'tracker on scenes 0-4, shipped defaults on unseen scenes 5-9', '30 min',
                _studio_parts),
     RecordSpec('speed', 'speed_2threads.json', 'milliseconds per frame, 2 torch threads, '
@@ -185,7 +185,7 @@ def _git(*args) -> str:
 
 
 def source_state() -> dict:
-    """The commit, and a hash of the local changes to tracked files (none: clean)."""
+    """Return the commit and a hash of the local changes to tracked files (none: clean)."""
     diff = _git('diff', 'HEAD', '--', '.', ':(exclude)docs/benchmarks', ':(exclude)docs/images')
     return {'git_commit': _git('rev-parse', 'HEAD') or 'unknown',
             'git_dirty': bool(diff),
@@ -193,7 +193,7 @@ def source_state() -> dict:
 
 
 def machine() -> dict:
-    """The machine a part ran on: CPU, cores, load, Python, torch."""
+    """Describe the machine a part runs on: CPU, cores, load, Python, torch."""
     model = platform.processor() or ''
     try:
         for line in Path('/proc/cpuinfo').read_text().splitlines():
@@ -292,11 +292,11 @@ def record_status(path: Path) -> str:
         dirty = ' with local changes' if record.get('git_dirty') else ''
         return (f'regenerated {record["date"][:10]} at {record["git_commit"][:10]}{dirty} '
                 f'(`{record["regenerated_by"]}`)')
-    return 'NOT re-measured: an earlier release\'s record (no provenance), kept as it was'
+    return "NOT re-measured: an earlier release's record (no provenance), kept as it was"
 
 
-def write_index() -> Path:
-    """Rewrite docs/benchmarks/README.md from the record files and their provenance."""
+def index_text() -> str:
+    """docs/benchmarks/README.md as the record files and their provenance make it."""
     by_file = {spec.file: spec for spec in RECORDS.values()}
     lines = ['# Benchmark records', '',
              'Written by `scripts/regenerate_records.sh` (tools/regenerate_records.py); do not '
@@ -308,10 +308,15 @@ def write_index() -> Path:
     for name in sorted(set(files) | set(by_file)):
         spec = by_file.get(name)
         label = f'`--only {spec.name}`: {spec.what}' if spec else \
-            'historical (no regeneration command; an earlier release\'s measurement)'
+            "historical (no regeneration command; an earlier release's measurement)"
         status = record_status(RECORDS_DIR / name) if name in files else 'not measured yet'
         lines.append(f'| [{name}]({name}) | {label} | {status} |')
-    INDEX.write_text('\n'.join(lines) + '\n')
+    return '\n'.join(lines) + '\n'
+
+
+def write_index() -> Path:
+    """Rewrite docs/benchmarks/README.md from the record files and their provenance."""
+    INDEX.write_text(index_text())
     return INDEX
 
 
@@ -322,7 +327,7 @@ def _pm(stat: dict) -> str:
 
 
 def shelf_row(record: dict) -> str:
-    """The README's Shelf row from shelf.json."""
+    """Return the README's Shelf row from shelf.json."""
     summary = record['parts']['seeds_0_9']['result']
     mean = summary['mean']
     seeds = len(summary['runs'])
@@ -342,7 +347,7 @@ ABLATION_LABELS = {
 
 
 def ablation_rows(record: dict) -> List[str]:
-    """The README's ablation rows from shelf_ablations.json."""
+    """Return the README's ablation rows from shelf_ablations.json."""
     from .shelf_benchmark import ABLATIONS
     rows, subtraction = [], {}
     for number, (name, _, paper) in enumerate(ABLATIONS):
@@ -361,7 +366,7 @@ def ablation_rows(record: dict) -> List[str]:
 
 
 def campus_rows(record: dict) -> List[str]:
-    """The README's synthetic Campus rows from campus_synthetic.json."""
+    """Return the README's synthetic Campus rows from campus_synthetic.json."""
     rows = []
     for seed in (0, 1, 2):
         summary = record['parts'][f'scene_seed_{seed}']['result']
@@ -374,7 +379,7 @@ def campus_rows(record: dict) -> List[str]:
 
 
 def studio_rows(record: dict) -> List[str]:
-    """The README's studio rows from tracking_studio.json."""
+    """Return the README's studio rows from tracking_studio.json."""
     def row(label, summary):
         per_scene = ' '.join(f'{m:.3f}' for m in summary['mota_per_scene'])
         return (f'| {label} | {summary["mota"]:.3f} | {per_scene} | '
