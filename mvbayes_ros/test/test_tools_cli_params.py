@@ -1,7 +1,8 @@
 """The one --param syntax of the tools (tools/cli_params.py), and each tool reading it."""
 import argparse
 
-from mvbayes_ros.tools import cli_params, shelf_benchmark, speed_benchmark, tracking_benchmark
+from mvbayes_ros.tools import (cli_params, part_fields_bandwidth, shelf_benchmark, speed_benchmark,
+                               tracking_benchmark)
 import pytest
 
 
@@ -49,6 +50,7 @@ def test_one_parser_function_in_every_tool():
     assert shelf_benchmark.parse_params is cli_params.parse_params
     assert speed_benchmark.parse_params is cli_params.parse_params
     assert tracking_benchmark.parse_params is cli_params.parse_params
+    assert part_fields_bandwidth.parse_params is cli_params.parse_params
 
 
 @pytest.mark.parametrize('main', [speed_benchmark.main, tracking_benchmark.main])
@@ -64,3 +66,12 @@ def test_shared_option_definition():
     cli_params.add_param_argument(parser)
     args = parser.parse_args(['--param', 'a:=1', '--param', 'b:=x'])
     assert cli_params.parse_params(args.param) == {'a': 1, 'b': 'x'}
+
+
+def test_no_tool_defines_its_own_param_option():
+    from pathlib import Path
+    package = Path(cli_params.__file__).resolve().parents[1]
+    own = [str(path.relative_to(package)) for path in package.rglob('*.py')
+           if path.name != 'cli_params.py'
+           and "add_argument('--param'" in path.read_text().replace('"', "'")]
+    assert own == []

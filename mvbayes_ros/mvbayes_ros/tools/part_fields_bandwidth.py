@@ -2,6 +2,7 @@
 
     part_fields_bandwidth [--last-frame 450] [--runs 1] [--seed 0] [--output out/bandwidth.json]
                           [--encodings float32,uint8,uint8/2,uint8/4] [--no-accuracy]
+                          [--param name:=value]
 
 For every encoding of the part_fields node (ros.part_fields_node.encode_fields: ``float32``,
 ``uint8``, and ``<encoding>/<k>`` for the fields at k x the stride), the Shelf part fields
@@ -27,6 +28,8 @@ import time
 import zlib
 
 import numpy as np
+
+from .cli_params import add_param_argument, parse_params
 
 FRAME_RATE = 25.0
 CAMERA_COUNTS = (5, 8)
@@ -168,6 +171,7 @@ def build_parser():
     parser.add_argument('--workdir', default='out/part_fields_bandwidth',
                         help='tracks files of the runs')
     parser.add_argument('--output', help='write the results as JSON here')
+    add_param_argument(parser)
     return parser
 
 
@@ -181,6 +185,7 @@ def main(argv=None) -> int:
             raise ValueError(f'--last-frame must lie in {FIRST_SCORED + 1}..{LAST_SCORED}')
         if args.runs < 1:
             raise ValueError('--runs must be >= 1')
+        params = parse_params(args.param)
         from .benchmark_datasets import shelf_dataset
         args.benchmark = shelf_dataset(args.last_frame)  # what run_in_process scores against
         dataset = args.benchmark.source.dataset
@@ -200,7 +205,8 @@ def main(argv=None) -> int:
             for run in range(args.runs):
                 seed = args.seed + run
                 out = workdir / f'{name.replace("/", "_")}.seed{seed}.jsonl'
-                results.append(run_in_process(dataset, inputs[encoding], out, seed, {}, args))
+                results.append(run_in_process(dataset, inputs[encoding], out, seed, params,
+                                              args))
             accuracy[name] = {
                 'A1': float(np.mean([r.pcp.per_actor.get(0, np.nan) for r in results])),
                 'A3': float(np.mean([r.pcp.per_actor.get(2, np.nan) for r in results])),

@@ -141,7 +141,7 @@ def _speed_parts(options):
 
 def _bandwidth_parts(options):
     return [Part('encodings', 'part_fields_bandwidth',
-                 ['--runs', '2', '--workdir', WORK, '--output', RESULT])]
+                 ['--runs', '2', *_threads(options), '--workdir', WORK, '--output', RESULT])]
 
 
 def _models_parts(options):
