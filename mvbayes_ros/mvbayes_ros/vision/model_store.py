@@ -63,7 +63,7 @@ class PinnedArchive:
 
     @property
     def spec(self) -> str:
-        """The npm package spec, package@version."""
+        """Return the npm package spec, package@version."""
         return f'{self.package}@{self.version}'
 
     @property
