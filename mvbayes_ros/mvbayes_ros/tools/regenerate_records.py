@@ -229,8 +229,14 @@ def _part_key(command: List[str], state: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def run_part(spec: RecordSpec, part: Part, state: dict, fresh: bool, log=print) -> dict:
-    """Run (or reuse) one part; return its entry of the record."""
+def run_part(spec: RecordSpec, part: Part, state: Optional[dict], fresh: bool,
+             log=print) -> dict:
+    """Run (or reuse) one part; return its entry of the record.
+
+    state: the source state it runs at (None: the checkout's now, `source_state`), so that a
+    part's provenance names the code that actually ran even when commits land meanwhile.
+    """
+    state = state or source_state()
     work = WORK_DIR / spec.name / part.name
     result = work / 'result.json'
     kept = WORK_DIR / 'parts' / spec.name / f'{part.name}.json'
@@ -263,15 +269,17 @@ def run_part(spec: RecordSpec, part: Part, state: dict, fresh: bool, log=print) 
     return entry
 
 
-def regenerate(spec: RecordSpec, options, state: dict, log=print) -> Path:
+def regenerate(spec: RecordSpec, options, log=print) -> Path:
     """Run every part of a record and write its file in docs/benchmarks/."""
     parts = {}
     for part in spec.parts(options):
-        parts[part.name] = run_part(spec, part, state, options.fresh, log)
+        parts[part.name] = run_part(spec, part, None, options.fresh, log)
+    commits = sorted({p['git_commit'] for p in parts.values()})
     record = {'record': spec.name, 'what': spec.what,
               'regenerated_by': 'scripts/regenerate_records.sh --only ' + spec.name,
               'date': max(p['date'] for p in parts.values()),
-              'git_commit': state['git_commit'], 'git_dirty': state['git_dirty'],
+              'git_commit': commits[0] if len(commits) == 1 else ' '.join(commits),
+              'git_dirty': any(p['git_dirty'] for p in parts.values()),
               'parts': parts}
     path = RECORDS_DIR / spec.file
     path.write_text(json.dumps(record, indent=1) + '\n')
@@ -290,7 +298,8 @@ def record_status(path: Path) -> str:
         return 'unreadable'
     if isinstance(record, dict) and record.get('regenerated_by'):
         dirty = ' with local changes' if record.get('git_dirty') else ''
-        return (f'regenerated {record["date"][:10]} at {record["git_commit"][:10]}{dirty} '
+        commits = ' + '.join(c[:10] for c in record['git_commit'].split())
+        return (f'regenerated {record["date"][:10]} at {commits}{dirty} '
                 f'(`{record["regenerated_by"]}`)')
     return "NOT re-measured: an earlier release's record (no provenance), kept as it was"
 
@@ -459,7 +468,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     failed = []
     for name in names:
         try:
-            path = regenerate(RECORDS[name], args, state)
+            path = regenerate(RECORDS[name], args)
             print(f'{name}: wrote {_shown(path)}', flush=True)
         except RuntimeError as err:
             print(f'{name}: FAILED: {err}', file=sys.stderr, flush=True)
