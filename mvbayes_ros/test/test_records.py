@@ -8,6 +8,7 @@ import pytest
 
 REPOSITORY = Path(__file__).resolve().parents[2]
 README = (REPOSITORY / 'README.md').read_text()
+README_FLAT = ' '.join(README.split())     # prose wraps lines anywhere
 
 
 def _regenerated():
@@ -25,7 +26,7 @@ def test_readme_quotes_the_regenerated_records():
     tables = records.readme_tables()
     assert 'shelf' in tables                 # the headline table has a regenerated record
     missing = [f'{name}: {row}' for name, rows in tables.items() for row in rows
-               if row not in README]
+               if ' '.join(row.split()) not in README_FLAT]
     assert missing == []
 
 

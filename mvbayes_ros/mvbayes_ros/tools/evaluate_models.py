@@ -208,7 +208,10 @@ def run(argv=None) -> dict:
     torch.set_num_threads(args.threads)
     args.data = str(mocap_file(args.data))
     if args.shelf is None:
-        args.shelf = str(shelf_root())
+        try:
+            args.shelf = str(shelf_root())
+        except ValueError:  # an installed copy without the bundled data: Shelf is skipped
+            args.shelf = ''
     sequences = mocap.select(mocap.load_positions(args.data, args.test_groups),
                              args.test_groups)
     motion = load_network(args.motion, 'motion_gru')

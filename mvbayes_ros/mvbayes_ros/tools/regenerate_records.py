@@ -402,8 +402,18 @@ def studio_rows(record: dict) -> List[str]:
             row('only pose initialisation', shipped['initialisation only'])]
 
 
+def models_lines(record: dict) -> List[str]:
+    """Return the README's forecast errors (GRU and zero velocity) from models.json."""
+    result = record['parts']['S11_and_shelf']['result']
+
+    def errors(key):
+        return ' / '.join(f'{result[key][h]:.1f}' for h in ('40', '200', '400'))
+    return [f'forecasts {errors("gru_mm")} mm', f'against {errors("zero_velocity_mm")} mm']
+
+
 TABLES = {'shelf': lambda r: [shelf_row(r)], 'ablations': ablation_rows,
-          'campus_synthetic': campus_rows, 'tracking_studio': studio_rows}
+          'campus_synthetic': campus_rows, 'tracking_studio': studio_rows,
+          'models': models_lines}
 
 
 def readme_tables() -> Dict[str, List[str]]:
