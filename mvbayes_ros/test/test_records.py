@@ -27,7 +27,7 @@ def test_readme_quotes_the_regenerated_records():
     assert 'shelf' in tables                 # the headline table has a regenerated record
     missing = [f'{name}: {row}' for name, rows in tables.items() for row in rows
                if ' '.join(row.split()) not in README_FLAT]
-    assert missing == []
+    assert missing == [], 'README figures differ from the records (regenerate_records --tables)'
 
 
 def test_readme_links_only_existing_records():
@@ -49,7 +49,8 @@ def test_regenerated_records_carry_provenance():
 
 
 def test_index_is_current():
-    assert records.INDEX.read_text() == records.index_text()
+    assert records.INDEX.read_text() == records.index_text(), \
+        'docs/benchmarks/README.md is stale: bash scripts/regenerate_records.sh --index-only'
     for name in _regenerated():
         line = next(line for line in records.index_text().splitlines()
                     if f'`--only {name}`' in line)

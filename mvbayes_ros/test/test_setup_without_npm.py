@@ -29,6 +29,7 @@ def _path_without_npm(tmp_path: Path) -> str:
 
 def _env(tmp_path: Path, path: str) -> dict:
     env = dict(os.environ, PATH=path, MVBAYES_MODEL_DIR=str(tmp_path / 'models'))
+    env.pop('MVBAYES_FORCE_SETUP', None)      # the stamps' fast path: no pip, no colcon here
     env['PYTHONPATH'] = os.pathsep.join(
         p for p in [str(REPOSITORY / 'mvbayes_ros'), env.get('PYTHONPATH', '')] if p)
     return env
