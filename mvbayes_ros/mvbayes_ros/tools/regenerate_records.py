@@ -110,7 +110,7 @@ def _ablation_parts(options):
         for key, value in overrides.items():
             extra += ['--param', f'{key}:={json.dumps(value)}']
         parts.append(Part(ablation_part_name(number, name), 'shelf_benchmark', [
-            '--in-process', '--runs', '3', *_threads(options), *extra,
+            '--in-process', '--runs', str(options.ablation_seeds), *_threads(options), *extra,
             '--output', f'{WORK}/tracks.jsonl', '--summary', RESULT]))
     return parts
 
@@ -155,7 +155,7 @@ RECORDS: Dict[str, RecordSpec] = {spec.name: spec for spec in (
                'DDS (replay -> tracker -> record), seed 0; writes docs/images/shelf_demo.png',
                '2 min', _shelf_node_parts),
     RecordSpec('ablations', 'shelf_ablations.json', "Shelf ablations as in the paper's Table 3, "
-               'in-process, seeds 0..2 each', '10 min', _ablation_parts),
+               'in-process, seeds 0..2 each (--ablation-seeds)', '10 min', _ablation_parts),
     RecordSpec('campus_synthetic', 'campus_synthetic.json', 'SYNTHETIC Campus: 3 people from '
                'held-out Human3.6M S11 before the real Campus cameras, scene seeds 0..2, '
                'tracker seeds 0..2, in-process, config/campus.yaml; not a Campus result',
@@ -331,8 +331,9 @@ def write_index() -> Path:
 
 # -- README tables ----------------------------------------------------------------------------
 
-def _pm(stat: dict) -> str:
-    return f'{stat["mean"]:.2f} ± {stat["std"]:.2f}'
+def _pm(stat: dict, runs: int = 2) -> str:
+    # One run has no spread: print its value alone, not '± 0.00'.
+    return f'{stat["mean"]:.2f}' if runs == 1 else f'{stat["mean"]:.2f} ± {stat["std"]:.2f}'
 
 
 def shelf_row(record: dict) -> str:
@@ -360,17 +361,19 @@ def ablation_rows(record: dict) -> List[str]:
     from .shelf_benchmark import ABLATIONS
     rows, subtraction = [], {}
     for number, (name, _, paper) in enumerate(ABLATIONS):
-        mean = record['parts'][ablation_part_name(number, name)]['result']['mean']
+        result = record['parts'][ablation_part_name(number, name)]['result']
+        mean, runs = result['mean'], len(result['runs'])
         if name.endswith('subtraction'):
             subtraction[name.split()[0]] = mean
             continue
         ref = f'{paper[0]:.2f} / {paper[1]:.2f}'
-        rows.append(f'| {ABLATION_LABELS[name]} | {_pm(mean["A1"])} | {_pm(mean["A3"])} | '
-                    f'{ref} |')
+        rows.append(f'| {ABLATION_LABELS[name]} | {_pm(mean["A1"], runs)} | '
+                    f'{_pm(mean["A3"], runs)} | {ref} |')
     if subtraction:
         analytic, learned = subtraction['analytic'], subtraction['learned']
-        rows.append(f'| analytic / learned subtraction | {_pm(analytic["A1"])} / '
-                    f'{_pm(learned["A1"])} | {_pm(analytic["A3"])} / {_pm(learned["A3"])} | - |')
+        rows.append(f'| analytic / learned subtraction | {_pm(analytic["A1"], runs)} / '
+                    f'{_pm(learned["A1"], runs)} | {_pm(analytic["A3"], runs)} / '
+                    f'{_pm(learned["A3"], runs)} | - |')
     return rows
 
 
@@ -443,6 +446,8 @@ def build_parser():
     parser.add_argument('--threads', type=int, default=1,
                         help='torch threads of the tracker (--param num_threads; default 1: '
                         'two threads on a shared 2-core machine wait for each other)')
+    parser.add_argument('--ablation-seeds', type=int, default=3, metavar='N',
+                        help='ablations: tracker seeds 0..N-1 per configuration (default 3)')
     parser.add_argument('--index-only', action='store_true',
                         help='only rewrite docs/benchmarks/README.md')
     parser.add_argument('--tables', action='store_true',
