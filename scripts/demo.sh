@@ -3,7 +3,7 @@
 # through the tracker and print what it tracked. Everything it writes goes to out/ (ignored by
 # git): the tracks out/demo/shelf_tracks.jsonl and the picture out/demo/shelf_demo.png; the
 # README's copy, docs/images/shelf_demo.png, is only rewritten on purpose by
-# `scripts/regenerate_records.sh --only demo_figure`. MVBAYES_DEMO_OUT names another output
+# `scripts/regenerate_records.sh --only shelf_node`. MVBAYES_DEMO_OUT names another output
 # folder. Extra arguments go to shelf_benchmark.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
