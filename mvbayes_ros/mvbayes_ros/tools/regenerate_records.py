@@ -186,7 +186,9 @@ def _git(*args) -> str:
 
 def source_state() -> dict:
     """Return the commit and a hash of the local changes to tracked files (none: clean)."""
-    diff = _git('diff', 'HEAD', '--', '.', ':(exclude)docs/benchmarks', ':(exclude)docs/images')
+    # Only what can change a result counts as a local change (not the docs being edited).
+    diff = _git('diff', 'HEAD', '--', 'mvbayes_ros', 'mvbayes_msgs', 'data', 'scripts',
+                'requirements.txt')
     return {'git_commit': _git('rev-parse', 'HEAD') or 'unknown',
             'git_dirty': bool(diff),
             'local_changes_sha256': hashlib.sha256(diff.encode()).hexdigest() if diff else None}
