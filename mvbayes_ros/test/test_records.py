@@ -30,6 +30,17 @@ def test_readme_quotes_the_regenerated_records():
     assert missing == [], 'README figures differ from the records (regenerate_records --tables)'
 
 
+def test_node_mode_gives_the_in_process_numbers():
+    # The README says so: the node run of seed 0 scores as the in-process run of seed 0.
+    regenerated = _regenerated()
+    if not {'shelf', 'shelf_node'} <= set(regenerated):
+        pytest.skip('shelf and shelf_node not both regenerated')
+    node = regenerated['shelf_node']['parts']['seed_0']['result']['runs'][0]
+    in_process = regenerated['shelf']['parts']['seeds_0_9']['result']['runs'][0]
+    assert node['seed'] == in_process['seed'] == 0
+    assert node['per_actor'] == in_process['per_actor'] and node['gAvg'] == in_process['gAvg']
+
+
 def test_readme_links_only_existing_records():
     linked = set(re.findall(r'docs/benchmarks/([\w.-]+\.json)', README))
     assert linked and all((records.RECORDS_DIR / name).is_file() for name in linked)
