@@ -2,6 +2,7 @@
 import math
 
 from mvbayes_ros.core.skeleton import JOINT_INDEX, LEFT_HIP, NUM_JOINTS, RIGHT_HIP
+from mvbayes_ros.data.paths import find_mocap_file
 from mvbayes_ros.models import mocap
 from mvbayes_ros.models.normalisation import denormalise, frame_of, normalise
 import numpy as np
@@ -107,10 +108,10 @@ def test_window_sampler_is_reproducible():
         mocap.WindowSampler(sequences, 100)
 
 
-@pytest.mark.skipif(not __import__('os').path.exists(mocap.DEFAULT_H36M_PATH),
-                    reason='Human3.6M positions not available')
+@pytest.mark.skipif(find_mocap_file() is None, reason='Human3.6M positions not available '
+                    '(data.paths.mocap_file: MVBAYES_MOCAP_FILE or data/mocap/)')
 def test_h36m_file_maps_to_plausible_bodies():
-    sequences = mocap.load_positions(mocap.DEFAULT_H36M_PATH, groups=['S11'])
+    sequences = mocap.load_positions(str(find_mocap_file()), groups=['S11'])
     assert all(k.startswith('S11/') for k in sequences)
     poses = np.concatenate([s[::50] for s in sequences.values()])
     nose_height = poses[:, JOINT_INDEX['nose'], 2] - poses[:, JOINT_INDEX['neck'], 2]
