@@ -155,7 +155,8 @@ RECORDS: Dict[str, RecordSpec] = {spec.name: spec for spec in (
                'DDS (replay -> tracker -> record), seed 0; writes docs/images/shelf_demo.png',
                '2 min', _shelf_node_parts),
     RecordSpec('ablations', 'shelf_ablations.json', "Shelf ablations as in the paper's Table 3, "
-               'in-process, seeds 0..2 each (--ablation-seeds)', '10 min', _ablation_parts),
+               'in-process, seeds 0..N-1 each (--ablation-seeds N, default 3)', '10 min',
+               _ablation_parts),
     RecordSpec('campus_synthetic', 'campus_synthetic.json', 'SYNTHETIC Campus: 3 people from '
                'held-out Human3.6M S11 before the real Campus cameras, scene seeds 0..2, '
                'tracker seeds 0..2, in-process, config/campus.yaml; not a Campus result',
