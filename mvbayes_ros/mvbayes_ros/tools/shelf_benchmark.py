@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: MIT
 """shelf_benchmark: a recording replayed through the tracker node, scored with PCP (and MOT).
 
-    shelf_benchmark --output out/shelf_tracks.jsonl [--runs 10] [--seed 0]
+    shelf_benchmark [--output out/shelf/tracks.jsonl] [--runs 10] [--seed 0]
                     [--param name:=value ...] [--figure out/shelf.png] [--in-process]
     shelf_benchmark --dataset DIR --output out/mine.jsonl [--params-file mine.yaml]
     shelf_benchmark --dataset campus_synthetic --output out/campus.jsonl [--scene-seed 0]
@@ -35,7 +35,7 @@ frames (the same uint8-quantised part fields the bag carries): fast ablations, n
 The bag (`--bag`; Shelf: out/shelf_bag, a DIR: beside `--output`) is built from the
 detections when missing, too short or (a DIR) made from other files. Shelf frames 300..450
 are tracked and scored: the frames with ground truth, with the standard protocol of
-../shared/data/README.md (`evaluation.pcp`): per actor A1, A3, aAvg and gAvg, per run and as
+docs/data_formats.md (`evaluation.pcp`): per actor A1, A3, aAvg and gAvg, per run and as
 mean and standard deviation over `--runs` seeds (seed, seed + 1, ...).
 Latency per frame: node mode, from the replay publishing a frame's last message to the
 recorder receiving the tracker's answer; in-process, the tracker's step time.
@@ -67,6 +67,7 @@ import numpy as np
 
 from . import benchmark_datasets as datasets
 from .benchmark_datasets import config_dir, frame_inputs, quantise_uint8  # noqa: F401
+from .cli_params import add_param_argument, parse_param, parse_params  # noqa: F401
 from ..core.skeleton import JOINT_INDEX, JOINT_NAMES, NUM_JOINTS
 from ..data import bags
 from ..evaluation.pcp import evaluate_pcp, PCPResult
@@ -91,21 +92,6 @@ class RunResult:
 
 
 # -- parameters -------------------------------------------------------------------------------
-
-def parse_param(text: str):
-    """Parse 'name:=value' (value in YAML syntax: 0.5, true, gru, [1, 2])."""
-    import yaml
-    if ':=' not in text:
-        raise ValueError(f'--param expects name:=value, got {text!r}')
-    name, value = text.split(':=', 1)
-    name = name.strip()
-    if not name:
-        raise ValueError(f'--param {text!r} has no name')
-    try:
-        return name, yaml.safe_load(value)
-    except yaml.YAMLError as err:
-        raise ValueError(f'--param {text!r}: bad value: {err}') from err
-
 
 def node_parameter_args(params: Dict[str, object]) -> List[str]:
     """ROS arguments for the tracker node: TrackerConfig fields get the 'tracker.' prefix."""
@@ -568,7 +554,9 @@ def build_parser():
     """Return the command line parser."""
     parser = argparse.ArgumentParser(prog='shelf_benchmark', description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--output', required=True, help='JSON Lines of the (first) run')
+    parser.add_argument('--output', default=None,
+                        help='JSON Lines of the (first) run (default: out/<dataset>/'
+                        'tracks.jsonl, <dataset> shelf, campus_synthetic or the name of DIR)')
     parser.add_argument('--dataset', default='shelf', metavar='shelf|campus_synthetic|DIR',
                         help='what to track: the bundled Shelf session (default), the '
                         'synthetic Campus scene, or a folder in the Shelf detection layout')
@@ -583,7 +571,7 @@ def build_parser():
                         help="extra node parameter file, after the dataset's (repeatable)")
     parser.add_argument('--runs', type=int, default=1, help='runs with seeds seed, seed+1, ..')
     parser.add_argument('--seed', type=int, default=0)
-    parser.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE')
+    add_param_argument(parser)
     parser.add_argument('--figure', help='write the picture here (PNG)')
     parser.add_argument('--summary', help='write a JSON summary here')
     parser.add_argument('--in-process', action='store_true', help='core tracker, no ROS')
@@ -642,11 +630,19 @@ def load_benchmark_dataset(args):
                                       not args.no_ground_truth, args.frame_rate)
 
 
+def default_output(dataset: str) -> Path:
+    """Tracks file when --output is not given: out/<dataset>/tracks.jsonl (git ignores out/)."""
+    name = dataset if dataset in ('shelf', 'campus_synthetic') else \
+        (Path(dataset).resolve().name or 'dataset')
+    return Path('out') / name / 'tracks.jsonl'
+
+
 def main(argv=None) -> int:
     """Entry point."""
     args = build_parser().parse_args(argv)
+    args.output = args.output or str(default_output(args.dataset))
     try:
-        params = dict(parse_param(p) for p in args.param)
+        params = parse_params(args.param)
         if args.runs < 1:
             raise ValueError('--runs must be >= 1')
         for path in args.params_file:
