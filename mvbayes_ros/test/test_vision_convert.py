@@ -174,9 +174,9 @@ def test_unsupported_op_is_named():
     model_json, shards, _ = tiny_graph(rng)
     for node in model_json['modelTopology']['node']:
         if node['name'] == 'r0':
-            node['op'] = 'Sigmoid'
+            node['op'] = 'Softplus'
     graph = parse_tfjs_graph(model_json, shards.__getitem__)
-    with pytest.raises(UnsupportedGraph, match='r0: op Sigmoid'):
+    with pytest.raises(UnsupportedGraph, match='r0: op Softplus'):
         tfjs_to_onnx(graph)
 
 

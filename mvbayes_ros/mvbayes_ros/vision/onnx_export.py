@@ -1,8 +1,16 @@
-"""TF.js graph model -> ONNX graph, for convolutional networks such as OpenPose.
+"""TF.js graph model -> ONNX graph, for convolutional networks such as OpenPose or MoveNet.
 
-Supported ops: Placeholder (one NHWC float input), Const (weights), Conv2D,
-DepthwiseConv2dNative, BiasAdd, Relu, Relu6, Identity, MaxPool, AvgPool, ConcatV2, Add/AddV2
-of two tensors. Anything else raises `UnsupportedGraph` naming the node.
+Supported ops: Placeholder (one NHWC input, float32 in ONNX whatever its TF type), Const
+(weights), Conv2D, DepthwiseConv2dNative, their grappler-fused forms _FusedConv2D and
+FusedDepthwiseConv2dNative (BiasAdd, optionally followed by Relu or Relu6), BiasAdd, Relu,
+Relu6, Sigmoid, Identity, Cast to float, MaxPool, AvgPool, ConcatV2, ResizeBilinear (to a
+constant size or to a constant multiple of its input's size), and the element-wise Add/AddV2,
+Sub, Mul, RealDiv of two tensors or of a tensor and a constant. Anything else raises
+`UnsupportedGraph` naming the node.
+
+Only what the requested outputs need is translated: a graph whose post-processing uses other
+ops (MoveNet's TopK, GatherNd, ...) converts up to the tensors before it, and the caller
+decodes those (vision.movenet).
 
 The ONNX graph keeps the TF graph's NHWC input (one Transpose at the start) and computes in
 NCHW, which is what ONNX convolutions take; the outputs are NCHW. TF's 'SAME' padding puts
@@ -16,10 +24,11 @@ import numpy as np
 import onnx
 from onnx import helper, numpy_helper, TensorProto
 
-from .tfjs_graph import TfjsGraph, TfjsNode
+from .tfjs_graph import source_node, TfjsGraph, TfjsNode
 
 OPSET = 17
 _NHWC_TO_NCHW_AXIS = {0: 0, 1: 2, 2: 3, 3: 1, -1: 1, -2: 3, -3: 2, -4: 0}
+_BINARY = {'Add': 'Add', 'AddV2': 'Add', 'Sub': 'Sub', 'Mul': 'Mul', 'RealDiv': 'Div'}
 
 
 class UnsupportedGraph(ValueError):
@@ -44,13 +53,76 @@ def _spatial(node: TfjsNode, key: str, default=(1, 1, 1, 1)) -> List[int]:
     return [int(values[1]), int(values[2])]
 
 
-def _topological(graph: TfjsGraph) -> List[TfjsNode]:
-    """Nodes ordered so that every node comes after its inputs."""
+def _nchw_constant(name: str, value: np.ndarray) -> np.ndarray:
+    """An NHWC-broadcasting constant as the NCHW one that broadcasts the same way."""
+    value = np.asarray(value, np.float32)
+    if value.ndim == 0:
+        return value
+    if value.ndim == 1:
+        return value.reshape(-1, 1, 1)      # last (channel) axis
+    if value.ndim == 4:
+        return value.transpose(0, 3, 1, 2)
+    raise UnsupportedGraph(f'{name}: element-wise constant of shape {value.shape} '
+                           '(only scalars, per-channel vectors and rank-4 tensors)')
+
+
+def _resize_coordinates(node: TfjsNode) -> Dict[str, str]:
+    """TF's resize flags as ONNX's coordinate_transformation_mode."""
+    if node.attrs.get('align_corners'):
+        return {'coordinate_transformation_mode': 'align_corners'}
+    if node.attrs.get('half_pixel_centers'):
+        return {'coordinate_transformation_mode': 'half_pixel'}
+    return {'coordinate_transformation_mode': 'asymmetric'}
+
+
+def _resize_target(graph: TfjsGraph, by_name: Dict[str, TfjsNode], node: TfjsNode,
+                   initializer) -> List[str]:
+    """ONNX Resize's scales or sizes input for a ResizeBilinear's size operand.
+
+    Two forms: a constant [h, w], or Keras' UpSampling2D pattern Shape(x)[1:3] * [fy, fx] of
+    the resized tensor x itself (constant scales, so any input size works).
+    """
+    size = by_name[source_node(node.inputs[1])]
+    if size.op == 'Const':
+        h, w = (int(v) for v in np.asarray(graph.weights[size.name]).reshape(2))
+        return ['', initializer(f'{node.name}/sizes', np.array([0, 0, h, w], np.int64))]
+    try:
+        shape_slice, factor = (by_name[i] for i in size.inputs)
+        if shape_slice.op == 'Const':
+            shape_slice, factor = factor, shape_slice
+        shape = by_name[shape_slice.inputs[0]]
+        begin, end, step = (np.asarray(graph.weights[i]).reshape(-1).tolist()
+                            for i in shape_slice.inputs[1:])
+        scales = np.asarray(graph.weights[factor.name], np.float32).reshape(2)
+        matches = (size.op == 'Mul' and shape_slice.op == 'StridedSlice'
+                   and shape.op == 'Shape' and shape.inputs[0] == node.inputs[0]
+                   and (begin, end, step) == ([1], [3], [1])
+                   and not any(shape_slice.attrs.get(f'{m}_mask', 0) for m in
+                               ('begin', 'end', 'ellipsis', 'new_axis', 'shrink_axis')))
+    except (KeyError, ValueError):
+        matches = False
+    if not matches:
+        raise UnsupportedGraph(f'{node.name}: ResizeBilinear size must be a constant or '
+                               'Shape(input)[1:3] * constant')
+    return [initializer(f'{node.name}/scales',
+                        np.array([1.0, 1.0, scales[0], scales[1]], np.float32))]
+
+
+def _data_inputs(node: TfjsNode) -> List[str]:
+    """Inputs whose values the translated node reads (a resize's size is read from its graph
+    pattern at conversion time, not computed)."""
+    if node.op == 'ResizeBilinear':
+        return node.inputs[:1]
+    return node.inputs
+
+
+def _topological(graph: TfjsGraph, roots: Optional[Sequence[str]] = None) -> List[TfjsNode]:
+    """The roots (default: all nodes) and what they read, each after its inputs."""
     by_name = {n.name: n for n in graph.nodes}
     order: List[TfjsNode] = []
     state: Dict[str, int] = {}
-    for root in graph.nodes:
-        stack = [(root.name, False)]
+    for root in (roots if roots is not None else [n.name for n in graph.nodes]):
+        stack = [(root, False)]
         while stack:
             name, done = stack.pop()
             if done:
@@ -63,8 +135,12 @@ def _topological(graph: TfjsGraph) -> List[TfjsNode]:
                 raise UnsupportedGraph(f'input {name!r} names no node of the graph')
             state[name] = 1
             stack.append((name, True))
-            stack.extend((i, False) for i in reversed(by_name[name].inputs)
-                         if not state.get(i))
+            for i in reversed(_data_inputs(by_name[name])):
+                if source_node(i) != i:
+                    raise UnsupportedGraph(f'{name}: reads {i!r}, a later output of a node; '
+                                           'only first outputs can be translated')
+                if not state.get(i):
+                    stack.append((i, False))
     return order
 
 
@@ -99,14 +175,53 @@ def tfjs_to_onnx(graph: TfjsGraph, outputs: Optional[Sequence[str]] = None,
         initializers.append(numpy_helper.from_array(np.ascontiguousarray(value), name))
         return name
 
-    for node in graph.nodes:
+    # What the outputs need, in the order a walk from every node in file order gives (the
+    # order earlier conversions wrote, so their files stay byte-identical).
+    needed = {n.name for n in _topological(graph, [source_node(o) for o in outputs])}
+    order = _topological(graph, [n.name for n in graph.nodes if n.name in needed])
+    for node in order:
         if node.op in ('Conv2D', 'DepthwiseConv2dNative'):
-            users = readers[node.name]
+            users = [u for u in readers[node.name] if u in needed]
             if len(users) == 1 and by_name[users[0]].op == 'BiasAdd' \
                     and node.name not in outputs:
                 fused_bias[node.name] = users[0]
 
-    for node in _topological(graph):
+    def emit(op_type, node_inputs, name, **attrs):
+        onnx_nodes.append(helper.make_node(op_type, node_inputs, [name], name=name, **attrs))
+        tensor[name] = name
+        return name
+
+    def operand(name: str) -> str:
+        """ONNX tensor of an element-wise operand: a computed tensor or a constant (NCHW)."""
+        if by_name[name].op != 'Const':
+            return tensor[name]
+        return initializer(f'{name}/nchw', _nchw_constant(name, constant(name)))
+
+    def convolution(node: TfjsNode, bias: Optional[np.ndarray], out_node: str,
+                    bias_name: str):
+        kernel = constant(node.inputs[1]).astype(np.float32)
+        if node.op in ('Conv2D', '_FusedConv2D'):
+            weight = kernel.transpose(3, 2, 0, 1)  # HWIO -> OIHW
+            group = 1
+        else:
+            kh, kw, channels, multiplier = kernel.shape
+            weight = kernel.transpose(2, 3, 0, 1).reshape(channels * multiplier, 1, kh, kw)
+            group = channels
+        conv_inputs = [tensor[node.inputs[0]], initializer(f'{node.name}/W', weight)]
+        if bias is not None:
+            conv_inputs.append(initializer(f'{bias_name}/B', bias.astype(np.float32)))
+        return emit('Conv', conv_inputs, out_node, kernel_shape=list(weight.shape[2:]),
+                    strides=_spatial(node, 'strides'), dilations=_spatial(node, 'dilations'),
+                    group=group, auto_pad=_padding(node))
+
+    def activation(kind: str, source: str, name: str) -> str:
+        if kind == 'Relu6':
+            low = initializer(f'{name}/min', np.array(0.0, np.float32))
+            high = initializer(f'{name}/max', np.array(6.0, np.float32))
+            return emit('Clip', [source, low, high], name)
+        return emit(kind, [source], name)
+
+    for node in order:
         op = node.op
         if op == 'Const':
             continue
@@ -117,72 +232,61 @@ def tfjs_to_onnx(graph: TfjsGraph, outputs: Optional[Sequence[str]] = None,
             channels = shape[3] if len(shape) == 4 and shape[3] > 0 else 3
             inputs.append(helper.make_tensor_value_info(
                 input_name, TensorProto.FLOAT, ['N', 'H', 'W', channels]))
-            out = f'{node.name}__nchw'
-            onnx_nodes.append(helper.make_node('Transpose', [input_name], [out],
-                                               perm=[0, 3, 1, 2], name=out))
-            tensor[node.name] = out
+            emit('Transpose', [input_name], f'{node.name}__nchw', perm=[0, 3, 1, 2])
+            tensor[node.name] = f'{node.name}__nchw'
             continue
         data = [tensor[i] for i in node.inputs if by_name[i].op != 'Const']
         if op in ('Conv2D', 'DepthwiseConv2dNative'):
-            kernel = constant(node.inputs[1]).astype(np.float32)
-            strides = _spatial(node, 'strides')
-            dilations = _spatial(node, 'dilations')
-            if op == 'Conv2D':
-                weight = kernel.transpose(3, 2, 0, 1)  # HWIO -> OIHW
-                group = 1
-            else:
-                kh, kw, channels, multiplier = kernel.shape
-                weight = kernel.transpose(2, 3, 0, 1).reshape(channels * multiplier, 1, kh, kw)
-                group = channels
-            conv_inputs = [tensor[node.inputs[0]], initializer(f'{node.name}/W', weight)]
             out_node = node.name
+            bias = None
             if node.name in fused_bias:
                 bias_node = by_name[fused_bias[node.name]]
-                bias = constant(bias_node.inputs[1]).astype(np.float32)
-                conv_inputs.append(initializer(f'{bias_node.name}/B', bias))
+                bias = constant(bias_node.inputs[1])
                 out_node = bias_node.name
-            onnx_nodes.append(helper.make_node(
-                'Conv', conv_inputs, [out_node], name=out_node,
-                kernel_shape=list(weight.shape[2:]), strides=strides, dilations=dilations,
-                group=group, auto_pad=_padding(node)))
-            tensor[out_node] = out_node
+            convolution(node, bias, out_node, out_node)
             tensor[node.name] = out_node
+        elif op in ('_FusedConv2D', 'FusedDepthwiseConv2dNative'):
+            fused = list(node.attrs.get('fused_ops', []))
+            if not fused or fused[0] != 'BiasAdd' or len(node.inputs) != 3 or len(fused) > 2 \
+                    or (len(fused) == 2 and fused[1] not in ('Relu', 'Relu6')):
+                raise UnsupportedGraph(f'{node.name}: {op} with fused ops {fused} is not '
+                                       'supported (only BiasAdd [+ Relu / Relu6])')
+            bias = constant(node.inputs[2])
+            if len(fused) == 1:
+                convolution(node, bias, node.name, node.name)
+            else:
+                convolution(node, bias, f'{node.name}/conv', node.name)
+                activation(fused[1], f'{node.name}/conv', node.name)
         elif op == 'BiasAdd':
             if node.inputs[0] in fused_bias and fused_bias[node.inputs[0]] == node.name:
                 continue  # already folded into its convolution
             bias = constant(node.inputs[1]).astype(np.float32).reshape(1, -1, 1, 1)
-            onnx_nodes.append(helper.make_node(
-                'Add', [tensor[node.inputs[0]], initializer(f'{node.name}/B', bias)],
-                [node.name], name=node.name))
-            tensor[node.name] = node.name
-        elif op in ('Relu', 'Identity'):
-            onnx_nodes.append(helper.make_node(op, data[:1], [node.name], name=node.name))
-            tensor[node.name] = node.name
-        elif op == 'Relu6':
-            low = initializer(f'{node.name}/min', np.array(0.0, np.float32))
-            high = initializer(f'{node.name}/max', np.array(6.0, np.float32))
-            onnx_nodes.append(helper.make_node('Clip', [data[0], low, high], [node.name],
-                                               name=node.name))
-            tensor[node.name] = node.name
+            emit('Add', [tensor[node.inputs[0]], initializer(f'{node.name}/B', bias)],
+                 node.name)
+        elif op in ('Relu', 'Relu6', 'Sigmoid'):
+            activation(op, data[0], node.name)
+        elif op == 'Identity':
+            emit('Identity', data[:1], node.name)
+        elif op == 'Cast':
+            if node.attrs.get('DstT') != 'DT_FLOAT':
+                raise UnsupportedGraph(f"{node.name}: Cast to {node.attrs.get('DstT')}")
+            emit('Cast', data[:1], node.name, to=TensorProto.FLOAT)
         elif op in ('MaxPool', 'AvgPool'):
             onnx_op = 'MaxPool' if op == 'MaxPool' else 'AveragePool'
             extra = {} if op == 'MaxPool' else {'count_include_pad': 0}
-            onnx_nodes.append(helper.make_node(
-                onnx_op, data[:1], [node.name], name=node.name,
-                kernel_shape=_spatial(node, 'ksize'), strides=_spatial(node, 'strides'),
-                auto_pad=_padding(node), **extra))
-            tensor[node.name] = node.name
+            emit(onnx_op, data[:1], node.name, kernel_shape=_spatial(node, 'ksize'),
+                 strides=_spatial(node, 'strides'), auto_pad=_padding(node), **extra)
         elif op == 'ConcatV2':
             axis = int(np.asarray(constant(node.inputs[-1])).reshape(()))
             if axis not in _NHWC_TO_NCHW_AXIS:
                 raise UnsupportedGraph(f'{node.name}: concat axis {axis}')
-            parts = [tensor[i] for i in node.inputs[:-1]]
-            onnx_nodes.append(helper.make_node('Concat', parts, [node.name], name=node.name,
-                                               axis=_NHWC_TO_NCHW_AXIS[axis]))
-            tensor[node.name] = node.name
-        elif op in ('Add', 'AddV2') and len(data) == 2:
-            onnx_nodes.append(helper.make_node('Add', data, [node.name], name=node.name))
-            tensor[node.name] = node.name
+            emit('Concat', [tensor[i] for i in node.inputs[:-1]], node.name,
+                 axis=_NHWC_TO_NCHW_AXIS[axis])
+        elif op in _BINARY and len(node.inputs) == 2 and data:
+            emit(_BINARY[op], [operand(i) for i in node.inputs], node.name)
+        elif op == 'ResizeBilinear':
+            emit('Resize', [data[0], '', *_resize_target(graph, by_name, node, initializer)],
+                 node.name, mode='linear', **_resize_coordinates(node))
         else:
             raise UnsupportedGraph(f'{node.name}: op {op} is not supported by the converter')
     if not inputs:

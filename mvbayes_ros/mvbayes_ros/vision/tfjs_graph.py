@@ -51,7 +51,7 @@ class TfjsGraph:
         readers: Dict[str, List[str]] = {n.name: [] for n in self.nodes}
         for n in self.nodes:
             for source in n.inputs:
-                readers.setdefault(source, []).append(n.name)
+                readers.setdefault(source_node(source), []).append(n.name)
         return readers
 
     def outputs(self) -> List[str]:
@@ -89,15 +89,24 @@ def _decode_attr(value: dict):
 
 
 def _clean_input(name: str) -> Optional[str]:
-    """Tensor reference -> node name; control dependencies ('^name') give None."""
+    """Tensor reference -> 'node' (first output) or 'node:k' (k > 0); '^name' gives None.
+
+    Control dependencies are dropped. Later outputs (e.g. TopKV2's indices) keep their index,
+    so a graph with such nodes loads; the converter translates only what the requested
+    outputs need (see `source_node`).
+    """
     if name.startswith('^'):
         return None
     base, _, index = name.rpartition(':')
     if base and index.isdigit():
-        if index != '0':
-            raise ValueError(f'input {name!r}: only first outputs of nodes are supported')
-        return base
+        return base if index == '0' else name
     return name
+
+
+def source_node(reference: str) -> str:
+    """Node name of an input reference ('node' or 'node:k')."""
+    base, _, index = reference.rpartition(':')
+    return base if base and index.isdigit() else reference
 
 
 def _decode_weights(manifest: List[dict], read: Callable[[str], bytes]) -> Dict[str, np.ndarray]:
