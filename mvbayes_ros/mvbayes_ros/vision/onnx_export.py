@@ -235,7 +235,7 @@ def tfjs_to_onnx(graph: TfjsGraph, outputs: Optional[Sequence[str]] = None,
             emit('Transpose', [input_name], f'{node.name}__nchw', perm=[0, 3, 1, 2])
             tensor[node.name] = f'{node.name}__nchw'
             continue
-        data = [tensor[i] for i in node.inputs if by_name[i].op != 'Const']
+        data = [tensor[i] for i in _data_inputs(node) if by_name[i].op != 'Const']
         if op in ('Conv2D', 'DepthwiseConv2dNative'):
             out_node = node.name
             bias = None
