@@ -26,6 +26,7 @@ mvbayes_tracker:
     qos_depth: 5
     confidence_threshold: 0.1
     part_network_model_path: ''
+    part_network: openpose
     publish_markers: true
     marker_lifetime: 1.0
     marker_labels: true

@@ -74,7 +74,12 @@ NODE_PARAMETERS: Tuple[ParameterSpec, ...] = (
                   'A joint is published as valid (and drawn) when its confidence exceeds this.',
                   value_range=(0.0, 1.0)),
     ParameterSpec('part_network_model_path', P.PARAMETER_STRING, '',
-                  '2D part-field network (input_mode images).'),
+                  '2D part-field network (input_mode images); empty with part_network '
+                  'movenet: the model scripts/setup.sh fetches.'),
+    ParameterSpec('part_network', P.PARAMETER_STRING, 'openpose',
+                  '2D front end of input_mode images: openpose (part-field network) or '
+                  'movenet (MoveNet MultiPose keypoints rendered into part fields; faster).',
+                  choices=('openpose', 'movenet')),
     ParameterSpec('publish_markers', P.PARAMETER_BOOL, True,
                   'Publish visualization_msgs/MarkerArray on /mvbayes/markers.'),
     ParameterSpec('marker_lifetime', P.PARAMETER_DOUBLE, 1.0,

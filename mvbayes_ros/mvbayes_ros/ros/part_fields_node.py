@@ -34,8 +34,8 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
 from .conversions import part_fields_to_msg, stamp_to_ns
-from .node_common import (camera_namespaces, input_qos, load_part_network, ParameterSpec,
-                          spin_node, StartupError, ThrottledWarnings)
+from .node_common import (camera_namespaces, FRONT_ENDS, input_qos, load_part_network,
+                          ParameterSpec, spin_node, StartupError, ThrottledWarnings)
 from ..core.fields import PartFields
 
 NODE_NAME = 'mvbayes_part_fields'
@@ -50,12 +50,17 @@ PARAMETERS = (
     ParameterSpec('camera_namespaces', P.PARAMETER_STRING_ARRAY, None,
                   'Topic namespace per camera; unset: derived from the camera name ("0" -> '
                   '"cam0"). Input <namespace>/image_raw, output <namespace>/part_fields.'),
+    ParameterSpec('part_network', P.PARAMETER_STRING, 'openpose',
+                  '2D front end: openpose (part-field network) or movenet (MoveNet MultiPose '
+                  'keypoints rendered into part fields; faster).', choices=FRONT_ENDS),
     ParameterSpec('part_network_model_path', P.PARAMETER_STRING, '',
-                  '2D part-field network (ONNX); empty: the default network converted by '
-                  'scripts/setup.sh.'),
+                  '2D network (ONNX); empty: the one of part_network that scripts/setup.sh '
+                  'fetches and converts.'),
     ParameterSpec('input_width', P.PARAMETER_INTEGER, 0,
                   'Network input width in pixels (images are scaled to it; larger: finer '
-                  'fields, slower). 0: the width of the network spec.', value_range=(0, 8192)),
+                  'fields, slower); for movenet the long side, rounded up to a multiple of '
+                  '32. 0: the network\'s default (openpose 432, movenet 256).',
+                  value_range=(0, 8192)),
     ParameterSpec('device', P.PARAMETER_STRING, 'cpu', 'cpu or cuda[:index].'),
     ParameterSpec('num_threads', P.PARAMETER_INTEGER, 0,
                   'onnxruntime intra-op threads (0: its default).', value_range=(0, 256)),
@@ -193,11 +198,12 @@ class PartFieldsNode(Node):
         self.values = values
         self.cameras = [str(c) for c in values['cameras']]
         path = values['part_network_model_path']
-        if not path:
+        if not path and values['part_network'] == 'openpose':
             from ..vision.model_store import default_model_path
             path = str(default_model_path())
         self.network = load_part_network(path, values['device'], values['num_threads'],
-                                         'the part_fields node', values['input_width'])
+                                         'the part_fields node', values['input_width'],
+                                         values['part_network'])
         self.encoding = values['encoding']
         self.downsample = int(values['field_downsample'])
         self.queue_depth = int(values['queue_depth'])

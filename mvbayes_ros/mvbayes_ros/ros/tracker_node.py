@@ -135,7 +135,8 @@ class TrackerNode(Node):
         if values['input_mode'] != 'images':
             return None
         return load_part_network(values['part_network_model_path'], values['device'],
-                                 values['num_threads'], "input_mode 'images'")
+                                 values['num_threads'], "input_mode 'images'",
+                                 front_end=values['part_network'])
 
     @staticmethod
     def _check_device(values):

@@ -1,0 +1,155 @@
+"""The MoveNet front end: camera images -> people (COCO-17) -> part fields, all cameras at once.
+
+`MoveNetNetwork` has the interface of vision.part_network.PartNetwork (``fields``,
+``fields_or_none``, ``spec.channel_order``, ``providers``, ``model_path``,
+``last_timing_ms``), so the tracker's image mode and the part_fields node take either.
+
+Per frame:
+
+1. Network input: the long side is `input_size` (default 256, a multiple of 32), the other
+   side the smallest multiple of 32 holding every image of the frame at that scale. Each image
+   is scaled by f = min(W / w, H / h) (area interpolation when shrinking) into the top-left
+   corner of a zero canvas, RGB 0..255 (the graph normalises itself); the canvases make one
+   batch and one onnxruntime call.
+2. vision.movenet.decode: the graph's own post-processing, up to 6 people per image.
+3. People scoring at least `min_person_score` are mapped back to image pixels (/ f) and
+   rendered into 14-joint part fields by vision.coco17_fields (the Shelf renderer, data.render).
+"""
+import math
+from pathlib import Path
+import time
+from typing import Dict, List, Optional, Sequence, Tuple, Union
+
+import cv2
+import numpy as np
+
+from .coco17_fields import to_part_fields
+from .images import ImageError
+from .movenet import decode, HEAD_NAMES, MoveNetSpec, People, people_in_image, SPEC_METADATA_KEY
+from ..core.fields import PartFields
+from ..data.render import DEFAULT_SIGMA_PX, DEFAULT_STRIDE
+
+
+class MoveNetNetwork:
+    """MoveNet MultiPose (ONNX, from vision.movenet_store) as a part-field front end."""
+
+    def __init__(self, model_path: Union[str, Path], input_size: Optional[int] = None,
+                 device: str = 'cpu', num_threads: int = 0, min_person_score: float = 0.2,
+                 min_keypoint_score: float = 0.15, field_stride: float = DEFAULT_STRIDE,
+                 sigma_px: float = DEFAULT_SIGMA_PX):
+        """Load the model; input_size is the long side of the network input (pixels)."""
+        import onnxruntime as ort
+        self.model_path = Path(model_path)
+        if not self.model_path.is_file():
+            raise FileNotFoundError(f'MoveNet model {self.model_path} does not exist')
+        options = ort.SessionOptions()
+        if num_threads > 0:
+            options.intra_op_num_threads = int(num_threads)
+        providers = ['CPUExecutionProvider']
+        if str(device).startswith('cuda') \
+                and 'CUDAExecutionProvider' in ort.get_available_providers():
+            index = str(device).partition(':')[2] or '0'
+            providers.insert(0, ('CUDAExecutionProvider', {'device_id': int(index)}))
+        try:
+            self.session = ort.InferenceSession(str(self.model_path), options,
+                                                providers=providers)
+        except Exception as err:  # noqa: B902 - onnxruntime raises its own error types
+            raise ValueError(f'cannot load MoveNet model {self.model_path}: {err}') from err
+        meta = self.session.get_modelmeta().custom_metadata_map
+        if SPEC_METADATA_KEY not in meta:
+            raise ValueError(f'{self.model_path} is not a converted MoveNet model (no '
+                             f'{SPEC_METADATA_KEY} metadata; see vision.movenet_store)')
+        self.spec = MoveNetSpec.from_json(meta[SPEC_METADATA_KEY])
+        outputs = [o.name for o in self.session.get_outputs()]
+        if list(HEAD_NAMES) != [o for o in outputs if o in HEAD_NAMES]:
+            raise ValueError(f'{self.model_path}: outputs {outputs}, expected {HEAD_NAMES}')
+        self.input_name = self.session.get_inputs()[0].name
+        multiple = self.spec.size_multiple
+        size = int(input_size or self.spec.input_long_side)
+        self.input_long_side = max(multiple, int(math.ceil(size / multiple)) * multiple)
+        self.min_person_score = float(min_person_score)
+        self.min_keypoint_score = float(min_keypoint_score)
+        self.field_stride = float(field_stride)
+        self.sigma_px = float(sigma_px)
+        self.providers = self.session.get_providers()
+        self.last_timing_ms: Dict[str, float] = {}
+
+    # -- geometry -------------------------------------------------------------------------
+
+    def input_size(self, image_sizes: Sequence[Tuple[int, int]]) -> Tuple[int, int]:
+        """Network input (width, height) for a frame's (width, height) image sizes."""
+        multiple, side = self.spec.size_multiple, self.input_long_side
+
+        def fit(ratio):
+            return min(side, max(multiple, int(math.ceil(side * ratio / multiple - 1e-9))
+                                 * multiple))
+
+        if all(w >= h for w, h in image_sizes):
+            return side, fit(max(h / w for w, h in image_sizes))
+        return fit(max(w / h for w, h in image_sizes)), side
+
+    # -- running ---------------------------------------------------------------------------
+
+    def prepare(self, images: Sequence[np.ndarray]
+                ) -> Tuple[np.ndarray, List[Tuple[float, float]], Tuple[int, int]]:
+        """Batch (N, H, W, 3) float32, per image the scale (sx, sy), and the input (W, H)."""
+        if not len(images):
+            raise ValueError('no images given')
+        sizes = []
+        for k, image in enumerate(images):
+            if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8 \
+                    or not image.size:
+                raise ImageError('bad_image', f'image {k}: expected (H, W, 3) uint8, got '
+                                 f'{image.shape} {image.dtype}')
+            sizes.append((image.shape[1], image.shape[0]))
+        canvas = self.input_size(sizes)
+        batch = np.zeros((len(images), canvas[1], canvas[0], 3), np.float32)
+        scales = []
+        for k, image in enumerate(images):
+            w, h = sizes[k]
+            f = min(canvas[0] / w, canvas[1] / h)
+            rw, rh = min(canvas[0], max(1, round(w * f))), min(canvas[1], max(1, round(h * f)))
+            if (rw, rh) != (w, h):
+                image = cv2.resize(image, (rw, rh), interpolation=cv2.INTER_AREA if rw < w
+                                   else cv2.INTER_LINEAR)
+            batch[k, :rh, :rw] = image
+            scales.append((rw / w, rh / h))
+        return batch, scales, canvas
+
+    def people(self, images: Sequence[np.ndarray]) -> List[People]:
+        """Detected people of each image (one batched network call), image pixels."""
+        start = time.perf_counter()
+        batch, scales, canvas = self.prepare(images)
+        prepared = time.perf_counter()
+        heads = self.session.run(list(HEAD_NAMES), {self.input_name: batch})
+        inferred = time.perf_counter()
+        output = decode(heads, self.spec)
+        result = [people_in_image(output[k], canvas, scales[k], self.min_person_score)
+                  for k in range(len(images))]
+        self.last_timing_ms = {'prepare': 1e3 * (prepared - start),
+                               'inference': 1e3 * (inferred - prepared),
+                               'decode': 1e3 * (time.perf_counter() - inferred)}
+        return result
+
+    def fields(self, images: Sequence[np.ndarray]) -> List[PartFields]:
+        """Part fields of each image (one batched network call)."""
+        start = time.perf_counter()
+        found = self.people(images)
+        rendered = time.perf_counter()
+        result = [to_part_fields(p.keypoints, (image.shape[1], image.shape[0]),
+                                 self.field_stride, self.sigma_px,
+                                 min_score=self.min_keypoint_score)
+                  for p, image in zip(found, images)]
+        done = time.perf_counter()
+        self.last_timing_ms.update(map=1e3 * (done - rendered), total=1e3 * (done - start))
+        return result
+
+    def fields_or_none(self, images: Sequence[Optional[np.ndarray]]
+                       ) -> List[Optional[PartFields]]:
+        """Part fields per image, None where the image is None (one call for the others)."""
+        given = [k for k, image in enumerate(images) if image is not None]
+        result: List[Optional[PartFields]] = [None] * len(images)
+        if given:
+            for k, f in zip(given, self.fields([images[k] for k in given])):
+                result[k] = f
+        return result

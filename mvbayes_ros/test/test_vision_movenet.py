@@ -1,0 +1,191 @@
+"""MoveNet MultiPose: conversion and decoding against TensorFlow.js, fetch, COCO-17 mapping.
+
+Checked against the graph's own outputs, run by TensorFlow.js 4.22 (pure-JS CPU backend) and
+stored in vision/reference/movenet_reference.npz (made by vision/reference/
+movenet_reference.py): the six heads on a random image, and the final (1, 6, 56) output on
+that image, on a photo and on two copies of it side by side. The tests that need the
+converted model skip, saying so, when it is not installed (scripts/setup.sh fetches it).
+"""
+from pathlib import Path
+
+from mvbayes_ros.core.skeleton import JOINT_INDEX, LIMB_NAMES
+from mvbayes_ros.vision import coco17_fields, movenet, movenet_store
+from mvbayes_ros.vision.model_store import ModelUnavailable
+from mvbayes_ros.vision.movenet import COCO17_NAMES, decode, HEAD_NAMES, MoveNetSpec
+import numpy as np
+import onnxruntime as ort
+import pytest
+
+REFERENCE = Path(movenet.__file__).parent / 'reference' / 'movenet_reference.npz'
+
+
+@pytest.fixture(scope='module')
+def model_path():
+    try:
+        return movenet_store.ensure_movenet_model(download=False)
+    except ModelUnavailable as err:
+        pytest.skip(f'MoveNet model not installed: {err}')
+
+
+@pytest.fixture(scope='module')
+def reference():
+    return np.load(REFERENCE)
+
+
+@pytest.fixture(scope='module')
+def session(model_path):
+    return ort.InferenceSession(str(model_path), providers=['CPUExecutionProvider'])
+
+
+def spec_of(session):
+    meta = session.get_modelmeta().custom_metadata_map
+    return MoveNetSpec.from_json(meta[movenet.SPEC_METADATA_KEY])
+
+
+def test_heads_reproduce_the_tfjs_graph(session, reference):
+    image = reference['random_input'].astype(np.float32)
+    heads = session.run(list(HEAD_NAMES), {'image': image})
+    for name, out in zip(HEAD_NAMES, heads):
+        expected = reference[f'random_{name}'].transpose(0, 3, 1, 2)  # TF.js NHWC -> NCHW
+        assert out.shape == expected.shape, name
+        scale = max(1.0, float(np.abs(expected).max()))
+        assert np.abs(out - expected).max() < 2e-5 * scale, name
+        assert np.abs(expected).max() > 1e-3, name  # a meaningful output, not all zeros
+
+
+@pytest.mark.parametrize('case', ['random', 'photo', 'pair'])
+def test_decoded_heads_reproduce_the_graph_output(session, reference, case):
+    image = reference[f'{case}_input'].astype(np.float32)
+    expected = reference[f'{case}_output']
+    out = decode(session.run(list(HEAD_NAMES), {'image': image}), spec_of(session))
+    assert out.shape == expected.shape == (1, 6, 56)
+    assert np.abs(out - expected).max() < 1e-4
+    people = {'random': 0, 'photo': 1, 'pair': 2}[case]
+    assert (expected[0, :, 55] > 0.3).sum() == people
+
+
+def test_decoding_alone_reproduces_the_graph_on_its_own_heads(reference):
+    """decode() on the TF.js heads themselves: the post-processing, apart from conversion."""
+    heads = [reference[f'random_{name}'].transpose(0, 3, 1, 2) for name in HEAD_NAMES]
+    out = decode(heads, MoveNetSpec(keypoint_threshold=0.126953125,
+                                    sigma_scale=0.300048828125,
+                                    peak_tolerance=1.0132789611816406e-06))
+    assert np.abs(out - reference['random_output']).max() < 1e-5
+
+
+def test_decoding_batches_images_independently(session, reference):
+    photo = reference['pair_input'].astype(np.float32)
+    batch = np.concatenate([photo, photo[:, :, ::-1]])
+    out = decode(session.run(list(HEAD_NAMES), {'image': batch}), spec_of(session))
+    assert np.abs(out[0] - reference['pair_output'][0]).max() < 1e-4
+    # The mirrored image finds the same two people, mirrored.
+    found = out[1][out[1][:, 55] > 0.3]
+    assert len(found) == 2
+
+
+def test_model_carries_the_graph_constants(session):
+    spec = spec_of(session)
+    assert (spec.stride, spec.max_people, spec.size_multiple) == (4, 6, 32)
+    assert spec.keypoint_threshold == pytest.approx(0.127, abs=1e-3)
+    assert spec.sigma_scale == pytest.approx(0.3, abs=1e-3)
+    assert spec.channel_order == 'rgb'
+
+
+# -- fetch -------------------------------------------------------------------------------------
+
+def test_archive_with_wrong_checksum_is_refused(tmp_path):
+    fake = tmp_path / 'fake.tgz'
+    fake.write_bytes(b'not the archive')
+    with pytest.raises(ModelUnavailable, match='SHA-256'):
+        movenet_store.ensure_movenet_model(tmp_path / 'models', archive=fake)
+
+
+def test_missing_model_without_download_says_what_to_do(tmp_path):
+    with pytest.raises(ModelUnavailable, match='--model movenet'):
+        movenet_store.ensure_movenet_model(tmp_path, download=False)
+
+
+def test_missing_npm_is_a_clear_error(tmp_path, monkeypatch):
+    monkeypatch.setenv('PATH', str(tmp_path))  # no npm on it
+    with pytest.raises(ModelUnavailable, match='npm is needed'):
+        movenet_store.ensure_movenet_model(tmp_path / 'models')
+
+
+def test_model_store_treats_movenet_as_optional(tmp_path, monkeypatch, capsys):
+    from mvbayes_ros.vision import model_store
+    monkeypatch.setattr(model_store, 'ensure_default_model', lambda *a, **k: tmp_path / 'op')
+    monkeypatch.setenv('PATH', str(tmp_path))
+    assert model_store.main(['--model-dir', str(tmp_path / 'models')]) == 0
+    captured = capsys.readouterr()
+    assert 'warning: movenet (optional) not fetched' in captured.err
+    assert 'npm is needed' in captured.err
+    assert model_store.main(['--model-dir', str(tmp_path / 'models'),
+                             '--model', 'movenet']) == 1
+
+
+def test_conversion_is_idempotent_from_the_kept_files(model_path, tmp_path):
+    source = model_path.parent / movenet_store.SOURCE_DIR
+    copy = tmp_path / movenet_store.SOURCE_DIR
+    copy.mkdir()
+    for member in movenet_store.MEMBERS:
+        name = Path(member).name
+        (copy / name).write_bytes((source / name).read_bytes())
+    first = movenet_store.ensure_movenet_model(tmp_path, download=False)
+    stamp = first.stat().st_mtime_ns
+    again = movenet_store.ensure_movenet_model(tmp_path, download=False)
+    assert again == first and again.stat().st_mtime_ns == stamp
+    assert first.read_bytes() == model_path.read_bytes()
+
+
+# -- COCO-17 -> 14 joints ------------------------------------------------------------------------
+
+def person(points, scores=None):
+    """(1, 17, 3) keypoints from name -> (x, y); missing ones at score 0."""
+    out = np.zeros((1, 17, 3))
+    for name, (x, y) in points.items():
+        out[0, COCO17_NAMES.index(name)] = (x, y, 1.0 if scores is None else scores[name])
+    return out
+
+
+def test_neck_is_the_shoulder_midpoint_with_the_lower_score():
+    kp = person({'left_shoulder': (100, 50), 'right_shoulder': (60, 54)},
+                {'left_shoulder': 0.9, 'right_shoulder': 0.4})
+    cands = coco17_fields.joint_candidates(kp, 0.1)
+    np.testing.assert_allclose(cands[JOINT_INDEX['neck']], [[80, 52, 0.4]])
+    np.testing.assert_allclose(cands[JOINT_INDEX['left_shoulder']], [[100, 50, 0.9]])
+
+
+def test_head_map_takes_nose_eyes_and_ears_and_low_scores_are_dropped():
+    kp = person({'nose': (50, 20), 'left_eye': (55, 15), 'right_eye': (45, 15),
+                 'left_ear': (60, 18), 'right_ear': (40, 18)},
+                {'nose': 0.9, 'left_eye': 0.8, 'right_eye': 0.7, 'left_ear': 0.05,
+                 'right_ear': 0.3})
+    head = coco17_fields.joint_candidates(kp, 0.1)[JOINT_INDEX['nose']]
+    # the left ear (0.05) is below min_score
+    assert sorted(map(tuple, head.tolist())) == [(40, 18, 0.3), (45, 15, 0.7), (50, 20, 0.9),
+                                                 (55, 15, 0.8)]
+
+
+def test_limbs_join_each_persons_own_joints():
+    a = person({'left_hip': (10, 100), 'right_hip': (30, 100), 'left_knee': (10, 150)},
+               {'left_hip': 0.9, 'right_hip': 0.6, 'left_knee': 0.3})
+    b = person({'left_hip': (210, 100), 'right_hip': (230, 100), 'left_knee': (210, 150)})
+    segments = coco17_fields.limb_segments(np.concatenate([a, b]), 0.1)
+    hips = segments[LIMB_NAMES.index('left_hip-right_hip')]
+    np.testing.assert_allclose(hips, [[10, 100, 30, 100, 0.6], [210, 100, 230, 100, 1.0]])
+    thigh = segments[LIMB_NAMES.index('left_hip-left_knee')]
+    np.testing.assert_allclose(thigh, [[10, 100, 10, 150, 0.3], [210, 100, 210, 150, 1.0]])
+    assert len(segments[LIMB_NAMES.index('neck-left_hip')]) == 0  # no shoulders: no neck
+
+
+def test_rendered_fields_peak_on_the_keypoints_scaled_by_their_score():
+    kp = person({'left_wrist': (80, 40), 'left_elbow': (80, 80)},
+                {'left_wrist': 0.7, 'left_elbow': 0.9})
+    fields = coco17_fields.to_part_fields(kp, (160, 120))
+    wrist = fields.conf[JOINT_INDEX['left_wrist']]
+    assert fields.stride == 8.0 and wrist.shape == (15, 20)
+    assert np.unravel_index(wrist.argmax(), wrist.shape) == (5, 10)
+    assert wrist.max() == pytest.approx(0.7, abs=1e-6)
+    forearm = fields.paf[LIMB_NAMES.index('left_elbow-left_wrist')]
+    assert forearm[1, 7, 10] == pytest.approx(-0.7, abs=1e-6)  # elbow -> wrist points up
+    assert forearm[0, 7, 10] == pytest.approx(0.0, abs=1e-6)
