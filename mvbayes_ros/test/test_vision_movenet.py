@@ -167,14 +167,17 @@ def test_head_map_takes_nose_eyes_and_ears_and_low_scores_are_dropped():
 
 
 def test_limbs_join_each_persons_own_joints():
-    a = person({'left_hip': (10, 100), 'right_hip': (30, 100), 'left_knee': (10, 150)},
-               {'left_hip': 0.9, 'right_hip': 0.6, 'left_knee': 0.3})
+    a = person({'left_hip': (10, 100), 'right_hip': (30, 100), 'left_knee': (10, 150),
+                'left_ankle': (10, 200)},
+               {'left_hip': 0.9, 'right_hip': 0.6, 'left_knee': 0.3, 'left_ankle': 0.05})
     b = person({'left_hip': (210, 100), 'right_hip': (230, 100), 'left_knee': (210, 150)})
     segments = coco17_fields.limb_segments(np.concatenate([a, b]), 0.1)
     hips = segments[LIMB_NAMES.index('left_hip-right_hip')]
-    np.testing.assert_allclose(hips, [[10, 100, 30, 100, 0.6], [210, 100, 230, 100, 1.0]])
+    np.testing.assert_allclose(hips, [[10, 100, 30, 100, 1.0], [210, 100, 230, 100, 1.0]])
     thigh = segments[LIMB_NAMES.index('left_hip-left_knee')]
-    np.testing.assert_allclose(thigh, [[10, 100, 10, 150, 0.3], [210, 100, 210, 150, 1.0]])
+    np.testing.assert_allclose(thigh, [[10, 100, 10, 150, 1.0], [210, 100, 210, 150, 1.0]])
+    # a's ankle (0.05) is below min_score and b has none: no shin at all
+    assert len(segments[LIMB_NAMES.index('left_knee-left_ankle')]) == 0
     assert len(segments[LIMB_NAMES.index('neck-left_hip')]) == 0  # no shoulders: no neck
 
 
@@ -187,5 +190,6 @@ def test_rendered_fields_peak_on_the_keypoints_scaled_by_their_score():
     assert np.unravel_index(wrist.argmax(), wrist.shape) == (5, 10)
     assert wrist.max() == pytest.approx(0.7, abs=1e-6)
     forearm = fields.paf[LIMB_NAMES.index('left_elbow-left_wrist')]
-    assert forearm[1, 7, 10] == pytest.approx(-0.7, abs=1e-6)  # elbow -> wrist points up
+    # elbow -> wrist points up, at full strength: the network grouped the two keypoints
+    assert forearm[1, 7, 10] == pytest.approx(-1.0, abs=1e-6)
     assert forearm[0, 7, 10] == pytest.approx(0.0, abs=1e-6)

@@ -164,12 +164,11 @@ class BagPlayer:
                 time.sleep(delay)
             self.publishers[conn.topic].publish(bytes(raw))
             sent += 1
-            if publish_log is not None:
-                # Group by log time: one line per stamp, after its last message went out.
-                now = time.time()
-                if group_stamp is not None and log_time != group_stamp:
-                    _log_line(publish_log, group_stamp, group_time)
-                group_stamp, group_time = log_time, now
+            # Group by log time (lock step and the log): one stamp's messages, then the next.
+            now = time.time()
+            if publish_log is not None and group_stamp is not None and log_time != group_stamp:
+                _log_line(publish_log, group_stamp, group_time)
+            group_stamp, group_time = log_time, now
         if publish_log is not None and group_stamp is not None:
             _log_line(publish_log, group_stamp, group_time)
         if step is not None and group_stamp is not None:

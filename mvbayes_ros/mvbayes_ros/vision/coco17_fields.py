@@ -8,9 +8,13 @@ conventions:
   is the shoulders' midpoint with the lower of their scores; the head map (joint ``nose``)
   gets the nose, both eyes and both ears, as the authors' head channel is the maximum over
   these.
-- PAFs: the people are already grouped, so every limb of every person is one band from its
-  first to its second joint, weighted by the lower score of its ends; the neck-head limb is
-  painted to each of the five head keypoints (as data.body25 paints its neck-head chains).
+- PAFs: every limb of every person is one band from its first to its second joint; the
+  neck-head limb is painted to each of the five head keypoints (as data.body25 paints its
+  neck-head chains). The network grouped the people itself, so a limb between two kept
+  keypoints of one person is certain as far as grouping goes and gets weight 1 (the role of
+  OpenPose's affinity score); the keypoints' own uncertainty is in the confidence maps.
+  MoveNet's scores run lower than OpenPose's maps (0.3-0.6 on a clearly seen person of
+  80 px), so weighting limbs by them would put most below the tracker's paf_threshold (0.5).
 
 Keypoints scoring below `min_score` are left out (with their limbs).
 """
@@ -63,15 +67,14 @@ def limb_segments(keypoints: np.ndarray, min_score: float) -> List[np.ndarray]:
     for pairs in LIMB_SOURCES:
         first = extended[:, [a for a, _ in pairs]].reshape(-1, 3)
         second = extended[:, [b for _, b in pairs]].reshape(-1, 3)
-        weight = np.minimum(first[:, 2], second[:, 2])
-        keep = weight >= min_score
-        out.append(np.c_[first[keep, :2], second[keep, :2], weight[keep]])
+        keep = np.minimum(first[:, 2], second[:, 2]) >= min_score
+        out.append(np.c_[first[keep, :2], second[keep, :2], np.ones(int(keep.sum()))])
     return out
 
 
 def to_part_fields(keypoints: np.ndarray, image_size: Tuple[int, int],
                    stride: float = DEFAULT_STRIDE, sigma_px: float = DEFAULT_SIGMA_PX,
-                   half_width_px: float = None, min_score: float = 0.15) -> PartFields:
+                   half_width_px: float = None, min_score: float = 0.2) -> PartFields:
     """Render one image's people (P, 17, 3) [x px, y px, score] as 14-joint part fields.
 
     image_size is (width, height); stride, sigma and half width default to those of the

@@ -35,7 +35,7 @@ class MoveNetNetwork:
 
     def __init__(self, model_path: Union[str, Path], input_size: Optional[int] = None,
                  device: str = 'cpu', num_threads: int = 0, min_person_score: float = 0.2,
-                 min_keypoint_score: float = 0.15, field_stride: float = DEFAULT_STRIDE,
+                 min_keypoint_score: float = 0.2, field_stride: float = DEFAULT_STRIDE,
                  sigma_px: float = DEFAULT_SIGMA_PX):
         """Load the model; input_size is the long side of the network input (pixels)."""
         import onnxruntime as ort

@@ -1,0 +1,157 @@
+"""Photos of people in an image bag -> replay -> tracker node (MoveNet front end) -> skeletons.
+
+The bag (MCAP, rosbags) holds a photo-billboard scene (data.billboard_scene): two people (the
+upper-body photo of test_vision_photo.py on upright planes, moving sideways at 0.25 m/s) seen
+by three calibrated 640 x 480 cameras, as sensor_msgs/Image (rgb8) and CameraInfo. The
+tracker node runs ``input_mode: images`` with ``part_network: movenet``: MoveNet MultiPose
+finds the people, the COCO-17 keypoints become part fields, and the tracker must follow both
+with stable IDs and put their head, neck and shoulders within 10 cm of the photo's
+hand-checked joints in 3D. With four joints a person scores far less (Eq. 7) than a whole
+body, so the track start and kill thresholds are lowered. `replay` plays the bag in lock step
+with the node's output. Skips when the MoveNet model is not installed.
+"""
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytest.importorskip('mvbayes_msgs.msg', reason='mvbayes_msgs is not built or not sourced '
+                    '(bash scripts/setup.sh && source scripts/env.sh)')
+
+from mvbayes_msgs.msg import TrackedSkeleton, TrackedSkeletonArray  # noqa: E402, I100
+from mvbayes_ros.core.skeleton import JOINT_INDEX  # noqa: E402
+from mvbayes_ros.data.bags import camera_namespace, make_typestore, MessageFactory  # noqa
+from mvbayes_ros.data.billboard_scene import make_billboard_scene  # noqa: E402
+from mvbayes_ros.vision import movenet_store  # noqa: E402
+from mvbayes_ros.vision.model_store import ModelUnavailable  # noqa: E402
+import numpy as np  # noqa: E402
+import rclpy  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+
+PACKAGE_SOURCE_DIR = Path(__file__).resolve().parent.parent
+NUM_FRAMES = 16
+CHECKED = ('nose', 'neck', 'left_shoulder', 'right_shoulder')
+
+
+def write_bag(scene, path):
+    """MCAP bag with /<ns>/image_raw (rgb8) and /<ns>/camera_info per frame and camera."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    store = make_typestore()
+    factory = MessageFactory(store)
+    image_type = store.types['sensor_msgs/msg/Image']
+    names = [camera_namespace(c.name) for c in scene.rig.cameras]
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        images = [writer.add_connection(f'/{n}/image_raw', 'sensor_msgs/msg/Image',
+                                        typestore=store) for n in names]
+        infos = [writer.add_connection(f'/{n}/camera_info', 'sensor_msgs/msg/CameraInfo',
+                                       typestore=store) for n in names]
+        for k in range(scene.num_frames):
+            stamp = int(round(k * 1e9 / scene.fps))
+            for c, (camera, pixels) in enumerate(zip(scene.rig.cameras, scene.images(k))):
+                header = factory.header(stamp, f'{names[c]}_optical_frame')
+                msg = image_type(header=header, height=pixels.shape[0], width=pixels.shape[1],
+                                 encoding='rgb8', is_bigendian=0, step=3 * pixels.shape[1],
+                                 data=pixels.reshape(-1))
+                writer.write(infos[c], stamp, store.serialize_cdr(
+                    factory.camera_info(camera, stamp, header.frame_id),
+                    'sensor_msgs/msg/CameraInfo'))
+                writer.write(images[c], stamp, store.serialize_cdr(msg, 'sensor_msgs/msg/Image'))
+
+
+def write_calibration(rig, path):
+    path.write_text(json.dumps({c.name: {
+        'K': c.K.ravel().tolist(), 'RT': np.hstack([c.R, c.t[:, None]]).ravel().tolist(),
+        'imgSize': [c.width, c.height]} for c in rig.cameras}))
+
+
+def test_movenet_front_end_tracks_an_image_bag_end_to_end(tmp_path):
+    try:
+        model = movenet_store.ensure_movenet_model(download=False)
+    except ModelUnavailable as err:
+        pytest.skip(f'MoveNet model not installed: {err}')
+    scene = make_billboard_scene(num_cameras=3, num_people=2, num_frames=NUM_FRAMES)
+    bag = tmp_path / 'images'
+    write_bag(scene, bag)
+    calibration = tmp_path / 'calibration.json'
+    write_calibration(scene.rig, calibration)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(PACKAGE_SOURCE_DIR)] + [p for p in [os.environ.get('PYTHONPATH')] if p]))
+    node = subprocess.Popen(
+        [sys.executable, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
+         '-p', f"cameras:=[{', '.join(repr(c.name) for c in scene.rig.cameras)}]",
+         '-p', f'calibration_file:={calibration}', '-p', 'input_mode:=images',
+         '-p', 'part_network:=movenet', '-p', f'part_network_model_path:={model}',
+         '-p', 'sync_max_delay:=0.5', '-p', 'sync_camera_timeout:=5.0',
+         '-p', 'qos_reliability:=reliable', '-p', 'qos_depth:=20',
+         '-p', 'tracker.num_samples:=100', '-p', 'tracker.refine_samples:=20',
+         # Four joints per person (upper-body photo): a track starts and lives on them.
+         '-p', 'tracker.min_joints:=4', '-p', 'tracker.trigger_threshold:=0.2',
+         '-p', 'tracker.kill_threshold:=0.1',
+         '-p', 'motion_model:=constant_velocity', '-p', 'pose_generator:=gaussian',
+         '-p', 'num_threads:=1'],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    listener = Node('mvbayes_test_movenet_bag_listener', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(listener)
+    received = []
+    listener.create_subscription(TrackedSkeletonArray, '/mvbayes/skeletons', received.append,
+                                 QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
+    replay = None
+    try:
+        deadline = time.monotonic() + 30
+        while listener.count_publishers('/mvbayes/skeletons') == 0:
+            assert node.poll() is None, 'node exited: ' + node.communicate()[0][-3000:]
+            assert time.monotonic() < deadline, 'tracker node not discovered in time'
+            executor.spin_once(timeout_sec=0.1)
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        replay = subprocess.Popen(
+            [sys.executable, '-m', 'mvbayes_ros.ros.replay', str(bag), '--rate', '5',
+             '--wait-for-subscribers', '1', '--wait-topics', '*/image_raw',
+             '--wait-timeout', '30', '--delay', '1.0', '--step-topic', '/mvbayes/skeletons',
+             '--step-timeout', '10'],
+            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        deadline = time.monotonic() + 60
+        while replay.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        assert replay.poll() == 0, replay.communicate()[0][-3000:]
+    finally:
+        for process in (replay, node):
+            if process is not None and process.poll() is None:
+                process.terminate()
+        node_output = node.communicate(timeout=15)[0]
+        executor.shutdown()
+        listener.destroy_node()
+        rclpy.shutdown(context=context)
+    assert len(received) >= NUM_FRAMES - 1, node_output[-3000:]
+    late = [m for m in received if m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 > 0.3]
+    ids = [sorted(s.track_id for s in m.skeletons if s.state == TrackedSkeleton.CONFIRMED)
+           for m in late]
+    assert ids and all(i == ids[0] for i in ids) and len(ids[0]) == 2, (ids, node_output[-3000:])
+    errors = []
+    for message in late:
+        k = int(round((message.header.stamp.sec + message.header.stamp.nanosec * 1e-9)
+                      * scene.fps))
+        truth = scene.joints(k)
+        for skeleton in message.skeletons:
+            if skeleton.state != TrackedSkeleton.CONFIRMED:
+                continue
+            joints = np.array([[p.x, p.y, p.z] for p in skeleton.joints])
+            picked = joints[[JOINT_INDEX[n] for n in CHECKED]]
+            per_person = [np.linalg.norm(picked - np.stack([truth[n][p] for n in CHECKED]),
+                                         axis=1).mean() for p in range(2)]
+            errors.append(min(per_person))
+    assert errors and max(errors) < 0.1, errors
+    assert 'Traceback' not in node_output
