@@ -15,6 +15,10 @@ six joints (nose, eyes, neck, shoulders) have a confidence peak (> 0.2) within
 
     python -m mvbayes_ros.tools.part_network_benchmark [--quick] [--widths 256 432 656]
         [--cameras 3 5] [--model PATH] [--threads N] [--json PATH]
+
+``--compare [options]``: both 2D front ends (OpenPose, MoveNet) side by side instead, per
+image and per frame at 1 and 2 threads and end to end through the tracker node in image mode
+(tools/front_end_benchmark.py; the options after it are its own).
 """
 import argparse
 import json
@@ -105,6 +109,10 @@ def accuracy(network: PartNetwork, image_size, person_scale: float, tolerance: f
 
 def main(argv=None) -> int:
     """Print the speed and accuracy tables (and write them as JSON with --json)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ['--compare']:
+        from .front_end_benchmark import main as compare
+        return compare(argv[1:])
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--model', type=Path, default=None,
                         help='ONNX model (default: the network scripts/setup.sh converts)')
