@@ -28,7 +28,7 @@ PHOTO_JOINTS = {'nose': (265, 236), 'neck': (266, 420), 'right_shoulder': (80, 4
 
 
 def photo_path() -> Path:
-    """matplotlib's sample photo of Grace Hopper."""
+    """Return the path of matplotlib's sample photo of Grace Hopper."""
     import matplotlib
     return Path(matplotlib.get_data_path()) / 'sample_data' / 'grace_hopper.jpg'
 

@@ -59,7 +59,7 @@ PARAMETERS = (
     ParameterSpec('input_width', P.PARAMETER_INTEGER, 0,
                   'Network input width in pixels (images are scaled to it; larger: finer '
                   'fields, slower); for movenet the long side, rounded up to a multiple of '
-                  '32. 0: the network\'s default (openpose 432, movenet 256).',
+                  "32. 0: the network's default (openpose 432, movenet 256).",
                   value_range=(0, 8192)),
     ParameterSpec('device', P.PARAMETER_STRING, 'cpu', 'cpu or cuda[:index].'),
     ParameterSpec('num_threads', P.PARAMETER_INTEGER, 0,

@@ -50,7 +50,7 @@ UPPER_BODY = ('tracker.min_joints:=4', 'tracker.trigger_threshold:=0.2',
 
 
 def load_network(front_end: str, model: Path, threads: int):
-    """The front end as the nodes load it."""
+    """Load a front end as the nodes do."""
     from ..ros.node_common import load_part_network
     return load_part_network(str(model), 'cpu', threads, 'the benchmark', front_end=front_end)
 

@@ -7,4 +7,7 @@
   the 14-joint model (head = max over nose, eyes and ears).
 - images: sensor_msgs/Image decoding (rgb8, bgr8, rgba8, bgra8, mono8, mono16, yuv422).
 - part_network: the onnxruntime runner (all cameras of a frame in one call).
+- movenet, movenet_store, movenet_network, coco17_fields: the second, faster front end,
+  MoveNet MultiPose Lightning (Apache-2.0, npm, pinned), converted up to its heads, its
+  post-processing in numpy, its grouped COCO-17 keypoints rendered into part fields.
 """

@@ -108,13 +108,16 @@ def convert_graph(graph: TfjsGraph, metadata: Dict[str, str], doc: str = ''):
 
 
 def _at(maps: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """maps (N, C, h, w) read at per-image cells (N, K): (N, K, C)."""
+    """Read maps (N, C, h, w) at per-image cells (N, K): (N, K, C)."""
     n = np.arange(maps.shape[0])[:, None]
     return maps[n, :, rows, cols]
 
 
 def decode(heads: Sequence[np.ndarray], spec: MoveNetSpec) -> np.ndarray:
-    """The graph's post-processing on a batch of heads (HEAD_NAMES order, NCHW): (N, P, 56)."""
+    """Run the graph's post-processing on a batch of heads (HEAD_NAMES order, NCHW).
+
+    Returns (N, P, 56), the graph's own output layout.
+    """
     center, pool, heatmap, regress, offset, box_scale, box_offset = (
         np.asarray(h, np.float32) for h in heads)
     batch, _, rows, cols = center.shape

@@ -117,7 +117,7 @@ class MoveNetNetwork:
         return batch, scales, canvas
 
     def people(self, images: Sequence[np.ndarray]) -> List[People]:
-        """Detected people of each image (one batched network call), image pixels."""
+        """Detect the people of each image (one batched network call), in image pixels."""
         start = time.perf_counter()
         batch, scales, canvas = self.prepare(images)
         prepared = time.perf_counter()

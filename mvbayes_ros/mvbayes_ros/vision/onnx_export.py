@@ -54,7 +54,7 @@ def _spatial(node: TfjsNode, key: str, default=(1, 1, 1, 1)) -> List[int]:
 
 
 def _nchw_constant(name: str, value: np.ndarray) -> np.ndarray:
-    """An NHWC-broadcasting constant as the NCHW one that broadcasts the same way."""
+    """Turn an NHWC-broadcasting constant into the NCHW one that broadcasts the same way."""
     value = np.asarray(value, np.float32)
     if value.ndim == 0:
         return value
@@ -67,7 +67,7 @@ def _nchw_constant(name: str, value: np.ndarray) -> np.ndarray:
 
 
 def _resize_coordinates(node: TfjsNode) -> Dict[str, str]:
-    """TF's resize flags as ONNX's coordinate_transformation_mode."""
+    """Map TF's resize flags onto ONNX's coordinate_transformation_mode."""
     if node.attrs.get('align_corners'):
         return {'coordinate_transformation_mode': 'align_corners'}
     if node.attrs.get('half_pixel_centers'):
@@ -109,15 +109,17 @@ def _resize_target(graph: TfjsGraph, by_name: Dict[str, TfjsNode], node: TfjsNod
 
 
 def _data_inputs(node: TfjsNode) -> List[str]:
-    """Inputs whose values the translated node reads (a resize's size is read from its graph
-    pattern at conversion time, not computed)."""
+    """Return the inputs whose values the translated node reads.
+
+    A resize's size is read from its graph pattern at conversion time, not computed.
+    """
     if node.op == 'ResizeBilinear':
         return node.inputs[:1]
     return node.inputs
 
 
 def _topological(graph: TfjsGraph, roots: Optional[Sequence[str]] = None) -> List[TfjsNode]:
-    """The roots (default: all nodes) and what they read, each after its inputs."""
+    """Order the roots (default: all nodes) and what they read, each after its inputs."""
     by_name = {n.name: n for n in graph.nodes}
     order: List[TfjsNode] = []
     state: Dict[str, int] = {}

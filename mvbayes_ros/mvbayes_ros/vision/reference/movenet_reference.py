@@ -29,15 +29,15 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[2]))
-from mvbayes_ros.vision.movenet import HEAD_NODES  # noqa: E402, I100
+from mvbayes_ros.vision.model_store import model_dir  # noqa: E402, I100
+from mvbayes_ros.vision.movenet import HEAD_NODES  # noqa: E402
 from mvbayes_ros.vision.movenet_store import GRAPH_MEMBER, SOURCE_DIR  # noqa: E402
-from mvbayes_ros.vision.model_store import model_dir  # noqa: E402
 
 PHOTO = Path(matplotlib.get_data_path()) / 'sample_data' / 'grace_hopper.jpg'
 
 
 def inputs():
-    """The three stored inputs, (1, H, W, 3) uint8 RGB."""
+    """Return the three stored inputs, (1, H, W, 3) uint8 RGB."""
     photo = cv2.imread(str(PHOTO))[:, :, ::-1]
     single = cv2.resize(photo, (137, 160), interpolation=cv2.INTER_AREA)[:, 4:132]
     small = cv2.resize(photo, (110, 128), interpolation=cv2.INTER_AREA)
@@ -50,7 +50,7 @@ def inputs():
 
 
 def run_tfjs(tfjs_dir: Path, graph: Path, image: np.ndarray, nodes):
-    """Outputs of the TF.js graph for nodes (float32, TF layout)."""
+    """Run the TF.js graph: the outputs of nodes (float32, TF layout)."""
     with tempfile.TemporaryDirectory() as scratch:
         source = Path(scratch) / 'in.bin'
         image.astype('<i4').tofile(source)
