@@ -34,7 +34,12 @@ def reference():
 
 @pytest.fixture(scope='module')
 def session(model_path):
-    return ort.InferenceSession(str(model_path), providers=['CPUExecutionProvider'])
+    # Converted here from the TF.js files setup kept, so that the converter itself is under
+    # test; test_conversion_is_idempotent checks that the installed model is the same bytes.
+    from mvbayes_ros.vision.tfjs_graph import load_tfjs_graph
+    source = model_path.parent / movenet_store.SOURCE_DIR / Path(movenet_store.GRAPH_MEMBER).name
+    model = movenet.convert_graph(load_tfjs_graph(source), {})
+    return ort.InferenceSession(model.SerializeToString(), providers=['CPUExecutionProvider'])
 
 
 def spec_of(session):
