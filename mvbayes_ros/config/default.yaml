@@ -27,6 +27,7 @@ mvbayes_tracker:
     confidence_threshold: 0.1
     part_network_model_path: ''
     part_network: openpose
+    part_network_input_width: 0
     publish_markers: true
     marker_lifetime: 1.0
     marker_labels: true

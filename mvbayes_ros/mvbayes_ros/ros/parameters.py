@@ -80,6 +80,10 @@ NODE_PARAMETERS: Tuple[ParameterSpec, ...] = (
                   '2D front end of input_mode images: openpose (part-field network) or '
                   'movenet (MoveNet MultiPose keypoints rendered into part fields; faster).',
                   choices=('openpose', 'movenet')),
+    ParameterSpec('part_network_input_width', P.PARAMETER_INTEGER, 0,
+                  '2D network input width in pixels (movenet: the long side, a multiple of 32); '
+                  'smaller is faster and coarser. 0: the network default (openpose 432, '
+                  'movenet 256).', value_range=(0, 8192)),
     ParameterSpec('publish_markers', P.PARAMETER_BOOL, True,
                   'Publish visualization_msgs/MarkerArray on /mvbayes/markers.'),
     ParameterSpec('marker_lifetime', P.PARAMETER_DOUBLE, 1.0,

@@ -136,7 +136,7 @@ class TrackerNode(Node):
             return None
         return load_part_network(values['part_network_model_path'], values['device'],
                                  values['num_threads'], "input_mode 'images'",
-                                 front_end=values['part_network'])
+                                 values['part_network_input_width'], values['part_network'])
 
     @staticmethod
     def _check_device(values):

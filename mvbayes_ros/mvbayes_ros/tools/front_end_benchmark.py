@@ -6,7 +6,7 @@ Run as ``part_network_benchmark --compare`` (or this module). Images: a photo-bi
 
 1. Front end alone (`fields()` of vision.part_network.PartNetwork, OpenPose at its default
    432 input width, and of vision.movenet_network.MoveNetNetwork, MoveNet at its default 256
-   long side): images in, 14-joint part fields out, for 1 (= ms per image), 3 and 5 cameras,
+   long side and at 192, ``movenet:192``): images in, 14-joint part fields out, for 1 (= ms per image), 3 and 5 cameras,
    at 1 and 2 onnxruntime threads. The settings run interleaved, ``--repeats`` times each;
    printed are medians of wall time and of this process's CPU time.
 2. End to end: the tracker node (``input_mode: images``, ``part_network`` openpose or
@@ -41,7 +41,7 @@ from ..data.billboard_scene import make_billboard_scene
 from ..vision.model_store import ensure_default_model, ModelUnavailable
 from ..vision.movenet_store import ensure_movenet_model
 
-FRONT_ENDS = ('openpose', 'movenet')
+FRONT_ENDS = ('openpose', 'movenet', 'movenet:192')  # name[:input width]
 CAMERAS = (1, 3, 5)
 THREADS = (1, 2)
 NODE_CAMERAS = (3, 5)
@@ -49,10 +49,17 @@ UPPER_BODY = ('tracker.min_joints:=4', 'tracker.trigger_threshold:=0.2',
               'tracker.kill_threshold:=0.1')
 
 
-def load_network(front_end: str, model: Path, threads: int):
+def split(variant: str):
+    """'movenet:192' -> ('movenet', 192); 'openpose' -> ('openpose', 0)."""
+    name, _, width = variant.partition(':')
+    return name, int(width or 0)
+
+
+def load_network(variant: str, model: Path, threads: int):
     """Load a front end as the nodes do."""
     from ..ros.node_common import load_part_network
-    return load_part_network(str(model), 'cpu', threads, 'the benchmark', front_end=front_end)
+    name, width = split(variant)
+    return load_part_network(str(model), 'cpu', threads, 'the benchmark', width, name)
 
 
 def time_front_ends(models: Dict[str, Path], images: List[np.ndarray], cameras: Sequence[int],
@@ -102,10 +109,12 @@ def node_rate(front_end: str, model: Path, scene, frames: int, warmup: int, thre
     env = dict(os.environ, **dds_profile_env())
     env['PYTHONPATH'] = os.pathsep.join(
         p for p in [str(Path(__file__).resolve().parents[2]), env.get('PYTHONPATH', '')] if p)
+    name, width = split(front_end)
     command = [sys.executable, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
                '-p', f"cameras:=[{', '.join(repr(c.name) for c in rig.cameras)}]",
                '-p', f'calibration_file:={calibration}', '-p', 'input_mode:=images',
-               '-p', f'part_network:={front_end}', '-p', f'part_network_model_path:={model}',
+               '-p', f'part_network:={name}', '-p', f'part_network_model_path:={model}',
+               '-p', f'part_network_input_width:={width}',
                '-p', 'qos_reliability:=reliable', '-p', 'qos_depth:=2',
                '-p', 'sync_camera_timeout:=30.0', '-p', f'num_threads:={threads}',
                '-p', 'publish_markers:=false']
@@ -197,8 +206,8 @@ def main(argv=None) -> int:
     if args.quick:
         args.repeats, args.node_frames, node_cameras = 3, 15, (3,)
     try:
-        models = {fe: (ensure_default_model() if fe == 'openpose' else ensure_movenet_model())
-                  for fe in args.front_ends}
+        models = {fe: (ensure_default_model() if split(fe)[0] == 'openpose'
+                       else ensure_movenet_model()) for fe in args.front_ends}
     except ModelUnavailable as err:
         print(f'error: {err}', file=sys.stderr)
         return 1
