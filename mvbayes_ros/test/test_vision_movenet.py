@@ -198,3 +198,23 @@ def test_rendered_fields_peak_on_the_keypoints_scaled_by_their_score():
     # elbow -> wrist points up, at full strength: the network grouped the two keypoints
     assert forearm[1, 7, 10] == pytest.approx(-1.0, abs=1e-6)
     assert forearm[0, 7, 10] == pytest.approx(0.0, abs=1e-6)
+
+
+# -- node loader -----------------------------------------------------------------------------------
+
+def test_node_loader_names_the_front_end_and_the_missing_model(tmp_path):
+    from mvbayes_ros.ros.node_common import load_part_network, StartupError
+    with pytest.raises(StartupError, match="one of \\('openpose', 'movenet'\\)"):
+        load_part_network('', 'cpu', 1, 'the test', front_end='posenet')
+    with pytest.raises(StartupError, match='--model movenet'):
+        load_part_network(str(tmp_path / 'none.onnx'), 'cpu', 1, 'the test',
+                          front_end='movenet')
+
+
+def test_node_loader_gives_the_movenet_front_end(model_path):
+    from mvbayes_ros.ros.node_common import load_part_network
+    network = load_part_network(str(model_path), 'cpu', 1, 'the test', 200, 'movenet')
+    assert network.input_long_side == 224  # rounded up to a multiple of 32
+    assert network.spec.channel_order == 'rgb'
+    assert network.input_size([(1032, 776)]) == (224, 192)
+    assert network.input_size([(480, 640)]) == (192, 224)  # portrait: long side is the height
