@@ -200,7 +200,7 @@ def test_rendered_fields_peak_on_the_keypoints_scaled_by_their_score():
     assert forearm[0, 7, 10] == pytest.approx(0.0, abs=1e-6)
 
 
-# -- node loader -----------------------------------------------------------------------------------
+# -- node loader --------------------------------------------------------------------------------
 
 def test_node_loader_names_the_front_end_and_the_missing_model(tmp_path):
     from mvbayes_ros.ros.node_common import load_part_network, StartupError

@@ -6,9 +6,10 @@ Run as ``part_network_benchmark --compare`` (or this module). Images: a photo-bi
 
 1. Front end alone (`fields()` of vision.part_network.PartNetwork, OpenPose at its default
    432 input width, and of vision.movenet_network.MoveNetNetwork, MoveNet at its default 256
-   long side and at 192, ``movenet:192``): images in, 14-joint part fields out, for 1 (= ms per image), 3 and 5 cameras,
-   at 1 and 2 onnxruntime threads. The settings run interleaved, ``--repeats`` times each;
-   printed are medians of wall time and of this process's CPU time.
+   long side and at 192, ``movenet:192``): images in, 14-joint part fields out, for 1
+   (= ms per image), 3 and 5 cameras, at 1 and 2 onnxruntime threads. The settings run
+   interleaved, ``--repeats`` times each; printed are medians of wall time and of this
+   process's CPU time.
 2. End to end: the tracker node (``input_mode: images``, ``part_network`` openpose or
    movenet, the shipped tracker defaults but for the upper-body thresholds the billboards
    need: min_joints 4, trigger_threshold 0.2, kill_threshold 0.1) in its own process over DDS
