@@ -211,3 +211,65 @@ def test_conversion_is_idempotent(default_model, tmp_path):
     again = model_store.ensure_default_model(tmp_path, archive=archive)
     assert again == first and again.stat().st_mtime_ns == stamp
     assert first.read_bytes() == default_model.read_bytes()
+
+
+# -- the ops MoveNet's graph adds: fused convolutions, element-wise constants, resize -----------
+
+def fused_graph(rng):
+    """Return model.json dict, shards and weights of a graph of MoveNet's extra ops.
+
+    Cast, Sub / Mul by constants, _FusedConv2D (+ Relu6), FusedDepthwiseConv2dNative
+    (+ Relu), UpSampling2D's ResizeBilinear and Sigmoid.
+    """
+    weights = {
+        'mean': rng.normal(size=(1, 1, 1, 3)), 'scale': np.array(0.5),
+        'w0': rng.normal(size=(3, 3, 3, 4)), 'b0': rng.normal(size=4),
+        'dw': rng.normal(size=(3, 3, 4, 1)), 'b1': rng.normal(size=4),
+        'begin': np.array([1]), 'end': np.array([3]), 'step': np.array([1]),
+        'factor': np.array([2, 2]),
+    }
+    conv = {'padding': b64('SAME'), 'data_format': b64('NHWC'), 'strides': ilist([1, 1, 1, 1])}
+    nodes = [{'name': 'image', 'op': 'Placeholder', 'attr': {'dtype': {'type': 'DT_INT32'}}}]
+    nodes += [{'name': name, 'op': 'Const', 'attr': {}} for name in weights]
+    nodes += [
+        {'name': 'cast', 'op': 'Cast', 'input': ['image'], 'attr': {'DstT': {'type': 'DT_FLOAT'}}},
+        {'name': 'sub', 'op': 'Sub', 'input': ['cast', 'mean']},
+        {'name': 'mul', 'op': 'Mul', 'input': ['sub', 'scale']},
+        {'name': 'c0', 'op': '_FusedConv2D', 'input': ['mul', 'w0', 'b0'],
+         'attr': dict(conv, fused_ops={'list': {'s': [b64('BiasAdd')['s'], b64('Relu6')['s']]}})},
+        {'name': 'd1', 'op': 'FusedDepthwiseConv2dNative', 'input': ['c0', 'dw', 'b1'],
+         'attr': dict(conv, fused_ops={'list': {'s': [b64('BiasAdd')['s'], b64('Relu')['s']]}})},
+        {'name': 'shape', 'op': 'Shape', 'input': ['d1']},
+        {'name': 'hw', 'op': 'StridedSlice', 'input': ['shape', 'begin', 'end', 'step']},
+        {'name': 'size', 'op': 'Mul', 'input': ['hw', 'factor']},
+        {'name': 'up', 'op': 'ResizeBilinear', 'input': ['d1', 'size'],
+         'attr': {'half_pixel_centers': {'b': True}, 'align_corners': {'b': False}}},
+        {'name': 'out', 'op': 'Sigmoid', 'input': ['up']},
+    ]
+    specs, blobs = [], []
+    for name, value in weights.items():
+        dtype = 'int32' if value.dtype.kind == 'i' else 'float32'
+        specs.append({'name': name, 'shape': list(value.shape), 'dtype': dtype})
+        blobs.append(value.astype('<i4' if dtype == 'int32' else '<f4').tobytes())
+    model = {'modelTopology': {'node': nodes},
+             'weightsManifest': [{'paths': ['shard'], 'weights': specs}]}
+    return model, {'shard': b''.join(blobs)}, weights
+
+
+def test_converter_matches_numpy_on_fused_convolutions_and_resize():
+    import cv2
+    rng = np.random.default_rng(7)
+    model_json, shards, w = fused_graph(rng)
+    graph = parse_tfjs_graph(json.dumps(model_json), shards.__getitem__)
+    model = tfjs_to_onnx(graph, outputs=['out'], output_names=['y'])
+    assert not any(n.op_type in ('Shape', 'Slice') for n in model.graph.node)
+    x = rng.integers(0, 256, size=(2, 9, 12, 3)).astype(np.float64)
+    out = session(model).run(['y'], {'image': x.astype(np.float32)})[0]
+    c0 = np.clip(np_conv((x - w['mean']) * 0.5, w['w0'], 1) + w['b0'], 0, 6)
+    d1 = np.maximum(np_conv(c0, w['dw'], 1, depthwise=True) + w['b1'], 0)
+    # OpenCV's bilinear resize uses half-pixel centres, as TF's half_pixel_centers=True does.
+    up = np.stack([cv2.resize(img.astype(np.float32), (24, 18), interpolation=cv2.INTER_LINEAR)
+                   for img in d1])
+    expected = (1.0 / (1.0 + np.exp(-up))).transpose(0, 3, 1, 2)
+    assert out.shape == (2, 4, 18, 24)
+    np.testing.assert_allclose(out, expected, rtol=1e-4, atol=1e-4)
