@@ -165,7 +165,8 @@ class TrackerNode(Node):
         if values['input_mode'] != 'images':
             return None
         return load_part_network(values['part_network_model_path'], values['device'],
-                                 values['num_threads'], "input_mode 'images'")
+                                 values['num_threads'], "input_mode 'images'",
+                                 values['part_network_input_width'], values['part_network'])
 
     @staticmethod
     def _check_device(values):
