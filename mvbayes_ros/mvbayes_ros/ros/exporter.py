@@ -123,7 +123,8 @@ class Recorder:
             # they normally arrive before the tracker's output for that stamp.
             node.create_subscription(Header, frame_topic, self.resolver.add_frame_message,
                                      reliable)
-        node.create_subscription(TrackedSkeletonArray, topic, self._on_skeletons, reliable)
+        self.subscription = node.create_subscription(TrackedSkeletonArray, topic,
+                                                     self._on_skeletons, reliable)
 
     def _open_bag(self, bag, topic):
         from rosbags.rosbag2 import StoragePlugin, Writer
@@ -181,7 +182,54 @@ def build_parser():
     parser.add_argument('--idle-timeout', type=float, default=0.0,
                         help='stop when no message came for this long after the first')
     parser.add_argument('--timeout', type=float, default=0.0, help='stop after this long')
+    parser.add_argument('--ready-file', metavar='PATH',
+                        help='write this file once the subscription is matched to '
+                        '--ready-publishers publishers (replay --wait-ready-file waits for it)')
+    parser.add_argument('--ready-publishers', type=int, default=1, metavar='N')
     return parser
+
+
+def _check_writable(path, option: str):
+    """Fail early, in one line, on an output that cannot be written."""
+    try:
+        with open(path, 'w'):
+            pass
+    except OSError as err:
+        raise ValueError(f'cannot write {option} {path}: {err.strerror or err}') from err
+
+
+# Once our subscription sees the publisher, the publisher's side of the match follows within
+# milliseconds (both come from one discovery exchange); this margin covers a loaded machine.
+READY_SETTLE_S = 1.0
+
+
+class ReadySignal:
+    """Writes the ready file once the recorder has been matched for READY_SETTLE_S."""
+
+    def __init__(self, path, subscription, publishers: int):
+        self.path = Path(path)
+        self.subscription = subscription
+        self.publishers = int(publishers)
+        self.matched_since = None
+        self.done = False
+        if self.path.exists():
+            self.path.unlink()
+
+    def poll(self, now: float):
+        """Check the match; write the file when due."""
+        if self.done:
+            return
+        if self.subscription.get_publisher_count() < self.publishers:
+            self.matched_since = None
+            return
+        if self.matched_since is None:
+            self.matched_since = now
+        if now - self.matched_since >= READY_SETTLE_S:
+            partial = self.path.with_name(self.path.name + '.part')
+            partial.write_text(json.dumps({'publishers': self.subscription.get_publisher_count(),
+                                           'topic': self.subscription.topic_name}) + '\n')
+            partial.replace(self.path)  # atomic: a reader never sees a half-written file
+            self.done = True
 
 
 def main(argv=None) -> int:
@@ -198,6 +246,14 @@ def main(argv=None) -> int:
     if args.bag and Path(args.bag).exists():
         print(f'record: error: bag {args.bag} exists', file=sys.stderr)
         return 2
+    try:
+        for option, path in (('--output', args.output), ('--timing', args.timing),
+                             ('--ready-file', args.ready_file)):
+            if path:
+                _check_writable(path, option)
+    except ValueError as err:
+        print(f'record: error: {err}', file=sys.stderr)
+        return 2
     rclpy.init(args=sys.argv)
     node = rclpy.create_node('record')
     recorder = None
@@ -205,9 +261,13 @@ def main(argv=None) -> int:
         recorder = Recorder(node, args.output, args.topic, args.bag,
                             FrameResolver(args.frame_rate, args.frame_offset), args.frame_topic,
                             args.states, args.timing, args.valid_only)
+        ready = (ReadySignal(args.ready_file, recorder.subscription, args.ready_publishers)
+                 if args.ready_file else None)
         began = time.monotonic()
         while rclpy.ok():
-            rclpy.spin_once(node, timeout_sec=0.1)
+            rclpy.spin_once(node, timeout_sec=0.1 if ready is None or ready.done else 0.02)
+            if ready is not None:
+                ready.poll(time.monotonic())
             if args.max_messages and recorder.count >= args.max_messages:
                 break
             now = time.monotonic()
