@@ -1,5 +1,7 @@
 """Tests of the dataset -> rosbag2 conversion (rosbags only, no ROS needed)."""
+import io
 from pathlib import Path
+import sys
 
 from mvbayes_ros.data import bags
 from mvbayes_ros.data.body25 import to_part_fields
@@ -120,3 +122,21 @@ def test_node_decodes_the_converted_messages(tmp_path, shelf_source):
     np.testing.assert_allclose(fields.paf, expected.paf, atol=0.5 / 127 + 1e-6)
     info = deserialize_message(raw['/cam2/camera_info'], CameraInfo)
     assert check_camera_info(info, shelf_source.rig.cameras[2]) is None
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_convert_dataset_shows_progress_on_a_terminal(tmp_path, monkeypatch):
+    terminal = _Terminal()
+    monkeypatch.setattr(sys, 'stderr', terminal)
+    assert convert_dataset.main(['--dataset', 'campus_synthetic', '--num-frames', '3',
+                                 '--output', str(tmp_path / 'bag')]) == 0
+    assert '3/3' in terminal.getvalue() and 'frame' in terminal.getvalue()
+    quiet = _Terminal()
+    monkeypatch.setattr(sys, 'stderr', quiet)
+    assert convert_dataset.main(['--dataset', 'campus_synthetic', '--num-frames', '3',
+                                 '--output', str(tmp_path / 'bag2'), '--no-progress']) == 0
+    assert quiet.getvalue() == ''

@@ -89,22 +89,48 @@ def build_parser():
     parser.add_argument('--seed', type=int, default=0, help='campus_synthetic: scene seed')
     parser.add_argument('--no-compress', action='store_true', help='no zstd chunk compression')
     parser.add_argument('--overwrite', action='store_true')
+    parser.add_argument('--no-progress', action='store_true', help='no progress bar')
     return parser
+
+
+class _Progress:
+    """A tqdm bar over the frames written (on stderr; hidden when it is not a terminal)."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled
+        self.bar = None
+
+    def __call__(self, done: int, total: int):
+        if not self.enabled:
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, unit='frame', desc='convert_dataset', file=sys.stderr,
+                            disable=None, mininterval=0.5)
+        self.bar.update(done - self.bar.n)
+
+    def close(self):
+        """End the bar."""
+        if self.bar is not None:
+            self.bar.close()
 
 
 def main(argv=None) -> int:
     """Entry point."""
     args = build_parser().parse_args(argv)
     began = time.perf_counter()
+    progress = _Progress(not args.no_progress)
     try:
         source = make_source(args)
         start, count = parse_frames(args.frames, list(source.frames))
         stats = bags.write_bag(source, args.output, encoding=args.encoding,
                                compress=not args.no_compress, overwrite=args.overwrite,
-                               start=start, count=count)
+                               start=start, count=count, progress=progress)
     except ValueError as err:
+        progress.close()
         print(f'convert_dataset: error: {err}', file=sys.stderr)
         return 2
+    progress.close()
     print(f'wrote {stats.path}: {stats.frames} frames, {stats.messages} messages, '
           f'{stats.size_bytes / 1e6:.1f} MB in {time.perf_counter() - began:.1f} s')
     return 0
