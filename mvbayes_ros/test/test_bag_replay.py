@@ -6,7 +6,7 @@ import subprocess
 import sys
 import time
 
-from mvbayes_ros.core.skeleton import JOINT_NAMES
+from mvbayes_ros.core.skeleton import JOINT_NAMES, LIMB_NAMES
 from mvbayes_ros.data import bags
 import numpy as np
 import pytest
@@ -25,7 +25,7 @@ def _env():
     return env
 
 
-def _skeleton_array(store, stamp_ns, tracks):
+def _skeleton_array(store, stamp_ns, tracks, version=2):
     types = store.types
     header = bags.MessageFactory(store).header(stamp_ns, 'world')
     skeletons = []
@@ -34,13 +34,22 @@ def _skeleton_array(store, stamp_ns, tracks):
                   for j in range(len(JOINT_NAMES))]
         valid = [True] * len(JOINT_NAMES)
         valid[-1] = False  # the nose is flagged invalid
-        skeletons.append(types['mvbayes_msgs/msg/TrackedSkeleton'](
+        fields = dict(
             track_id=track_id, state=1, age=3, frames_unobserved=0, score=2.5, joints=points,
             position_std=np.full(len(JOINT_NAMES), 0.02, np.float32),
             joint_confidence=np.ones(len(JOINT_NAMES), np.float32),
-            joint_valid=np.array(valid, bool)))
-    return types['mvbayes_msgs/msg/TrackedSkeletonArray'](
-        header=header, joint_names=list(JOINT_NAMES), skeletons=skeletons)
+            joint_valid=np.array(valid, bool))
+        if version >= 2:
+            covariance = np.tile(np.diag([1e-4, 2e-4, 9e-4]).ravel(), len(JOINT_NAMES))
+            fields.update(
+                root_position=types['geometry_msgs/msg/Point'](x=offset + 1.5, y=0.5, z=1.0),
+                heading=0.25, velocity=types['geometry_msgs/msg/Vector3'](x=0.5, y=0.0, z=0.0),
+                position_covariance=covariance.astype(np.float32), confidence=0.75)
+        skeletons.append(types['mvbayes_msgs/msg/TrackedSkeleton'](**fields))
+    array = dict(header=header, joint_names=list(JOINT_NAMES), skeletons=skeletons)
+    if version >= 2:
+        array.update(limb_names=list(LIMB_NAMES), ended_track_ids=np.array([5], np.uint32))
+    return types['mvbayes_msgs/msg/TrackedSkeletonArray'](**array)
 
 
 def _write_bag(path, storage, frames=(300, 301, 302, 303, 304)):
@@ -100,6 +109,12 @@ def test_skeletons_to_record_format():
     assert track['joints']['left_hip'] == [1.0, 0.5, 1.0]
     assert track['std']['neck'] == pytest.approx(0.02)
     assert skeletons_to_record(msg, None, states=['lost'])['tracks'] == []
+    # Message version 2: the same keys plus the new summaries.
+    assert record['ended_track_ids'] == [5]
+    assert track['state'] == 'confirmed' and track['confidence'] == pytest.approx(0.75)
+    assert track['root'] == pytest.approx([2.5, 0.5, 1.0]) and track['heading'] == 0.25
+    assert track['velocity'] == pytest.approx([0.5, 0.0, 0.0])
+    assert track['covariance']['neck'] == pytest.approx([1e-4, 0, 0, 0, 2e-4, 0, 0, 0, 9e-4])
     json.dumps(record)  # plain JSON types only
 
 

@@ -217,6 +217,8 @@ class TrackEstimate:
     frames_unobserved: int    # consecutive frames below the kill threshold
     state: str                # 'tentative' | 'confirmed' | 'lost'
     score: float              # log10 track score over the no-support floor
+    covariance: np.ndarray = None   # (J, 3, 3) weighted covariance of the samples, m^2
+    velocity: np.ndarray = None     # (3,) body velocity, m per frame; None: not measured yet
 
 
 @dataclass
@@ -232,6 +234,7 @@ class _Track:
     velocity: np.ndarray = field(default=None)   # (3,) body velocity, m per frame
     mean: np.ndarray = field(default=None)
     spread: np.ndarray = field(default=None)
+    covariance: np.ndarray = field(default=None)
     confidence: np.ndarray = field(default=None)
     seen_twice: np.ndarray = field(default=None)  # (J,) bool: two views saw the joint
     one_view_sees: bool = False   # the best view sees min_joints joints
@@ -583,7 +586,9 @@ class Tracker:
             log_w = log_w.sum(0).reshape(t, n, NUM_JOINTS)
         weights = torch.softmax(log_w, dim=1).expand(t, n, NUM_JOINTS)   # (T, N, J)
         mean = (weights[..., None] * samples).sum(1)                 # (T, J, 3)
-        spread = ((samples - mean[:, None]).square().sum(-1) * weights).sum(1).sqrt()
+        offsets = samples - mean[:, None]                            # (T, N, J, 3)
+        spread = (offsets.square().sum(-1) * weights).sum(1).sqrt()
+        covariance = torch.einsum('tnj,tnja,tnjb->tjab', weights, offsets, offsets)
         phi, conf = obs.points_limb_scores(mean, with_confidence=True)  # (C, T, L), (C, T, J)
         score = (obs.all_camera_log_scores(phi) - obs.log_score_floor()) / math.log(10.0)
         kill_score = score
@@ -605,6 +610,7 @@ class Tracker:
             track.velocity = self._body_velocity(track, new_mean, seen_twice[i])
             track.mean = new_mean
             track.spread = spread[i].cpu().numpy()
+            track.covariance = covariance[i].cpu().numpy()
             track.confidence = best_conf[i].cpu().numpy()
             track.seen_twice = seen_twice[i]
             track.limbs.update(new_mean, seen_twice[i])
@@ -693,7 +699,8 @@ class Tracker:
             state = 'tentative'
         return TrackEstimate(track.track_id, track.mean.copy(), track.spread.copy(),
                              track.confidence.copy(), track.age, track.frames_unobserved,
-                             state, track.score)
+                             state, track.score, track.covariance.copy(),
+                             None if track.velocity is None else track.velocity.copy())
 
     # ---------------------------------------------------------------- new people
     def _initialise(self, obs: FrameObservation):

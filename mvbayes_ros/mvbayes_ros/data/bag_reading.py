@@ -30,6 +30,7 @@ class BagTopic:
     msgtype: str
     message_count: int
     qos: List = field(default_factory=list)   # rosbags Qos of each recorded publisher
+    msgdef: str = ''                          # stored ros2msg definition ('' if none)
 
 
 @dataclass
@@ -72,6 +73,8 @@ class BagContents:
                 raise ValueError(f'bag {self.path}: topic {conn.topic} has two types, '
                                  f'{topic.msgtype} and {conn.msgtype}')
             topic.message_count += int(conn.msgcount)
+            if not topic.msgdef and getattr(conn.msgdef, 'data', ''):
+                topic.msgdef = conn.msgdef.data
             topic.qos.extend(getattr(conn.ext, 'offered_qos_profiles', None) or [])
         self.message_count = int(self.reader.message_count)
         self.start_ns = int(self.reader.start_time) if self.message_count else None

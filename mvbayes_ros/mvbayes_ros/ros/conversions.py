@@ -5,13 +5,14 @@ Also the one place that maps calibration camera names to ROS topic namespaces
 """
 import math
 import re
-from typing import Iterable, Optional, Sequence
+from typing import Iterable, Optional, Sequence, Tuple
 
-from geometry_msgs.msg import Point
+from geometry_msgs.msg import Point, Vector3
 from mvbayes_msgs.msg import PartFields as PartFieldsMsg
 from mvbayes_msgs.msg import TrackedSkeleton, TrackedSkeletonArray
 import numpy as np
 
+from ..core.body_summary import headings, root_positions, track_confidences
 from ..core.fields import decode_uint8, encode_uint8, PartFields
 from ..core.skeleton import JOINT_NAMES, LIMB_NAMES, NUM_JOINTS
 
@@ -214,12 +215,18 @@ def _state_code(estimate) -> int:
     return TrackedSkeleton.CONFIRMED
 
 
-def tracked_skeleton_msg(estimate, confidence_threshold: float) -> TrackedSkeleton:
-    """Convert one core TrackEstimate into a TrackedSkeleton (joints in model order)."""
+def tracked_skeleton_msg(estimate, confidence_threshold: float, root=None,
+                         heading: float = math.nan, velocity=None,
+                         confidence: float = 0.0) -> TrackedSkeleton:
+    """Convert one core TrackEstimate into a TrackedSkeleton (joints in model order).
+
+    root (3,), heading (rad), velocity (3,) in m/s and the normalised track confidence are
+    the version-2 summaries (`skeleton_array_msg` computes them for a whole frame).
+    """
     joints = np.asarray(estimate.joints, float).reshape(NUM_JOINTS, 3)
     std = np.asarray(estimate.std, float).reshape(NUM_JOINTS)
-    confidence = np.asarray(estimate.confidence, float).reshape(NUM_JOINTS)
-    valid = (confidence > confidence_threshold) & np.isfinite(joints).all(axis=1)
+    joint_conf = np.asarray(estimate.confidence, float).reshape(NUM_JOINTS)
+    valid = (joint_conf > confidence_threshold) & np.isfinite(joints).all(axis=1)
     skeleton = TrackedSkeleton()
     skeleton.track_id = int(estimate.track_id)
     skeleton.state = _state_code(estimate)
@@ -230,16 +237,66 @@ def tracked_skeleton_msg(estimate, confidence_threshold: float) -> TrackedSkelet
                                    FLOAT32_MIN, FLOAT32_MAX))
     skeleton.joints = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in joints]
     skeleton.position_std = [float(v) for v in std]
-    skeleton.joint_confidence = [float(v) for v in np.clip(np.nan_to_num(confidence), 0, 1)]
+    skeleton.joint_confidence = [float(v) for v in np.clip(np.nan_to_num(joint_conf), 0, 1)]
     skeleton.joint_valid = [bool(v) for v in valid]
+    root = root_positions(joints[None])[0] if root is None else np.asarray(root, float)
+    skeleton.root_position = Point(x=float(root[0]), y=float(root[1]), z=float(root[2]))
+    skeleton.heading = float(heading)
+    speed = np.full(3, math.nan) if velocity is None else np.asarray(velocity, float)
+    skeleton.velocity = Vector3(x=float(speed[0]), y=float(speed[1]), z=float(speed[2]))
+    covariance = getattr(estimate, 'covariance', None)
+    covariance = (np.full((NUM_JOINTS, 3, 3), math.nan) if covariance is None
+                  else np.asarray(covariance, float).reshape(NUM_JOINTS, 3, 3))
+    skeleton.position_covariance = covariance.astype(np.float32).ravel()
+    skeleton.confidence = float(np.clip(np.nan_to_num(confidence), 0.0, 1.0))
     return skeleton
 
 
-def skeleton_array_msg(estimates: Iterable, header,
-                       confidence_threshold: float) -> TrackedSkeletonArray:
-    """Convert the tracker's estimates of one frame into a TrackedSkeletonArray."""
+class FrameInterval:
+    """Seconds between the stamps of consecutive processed frames (velocity m/frame -> m/s)."""
+
+    def __init__(self):
+        self.last_ns: Optional[int] = None
+
+    def update(self, stamp_ns: int) -> Optional[float]:
+        """Return the interval to the previous stamp (None: first frame or not forward)."""
+        last, self.last_ns = self.last_ns, int(stamp_ns)
+        if last is None or stamp_ns <= last:
+            return None
+        return (stamp_ns - last) / 1e9
+
+
+def skeleton_array_msg(estimates: Iterable, header, confidence_threshold: float,
+                       frame_interval: Optional[float] = None,
+                       score_thresholds: Optional[Tuple[float, float]] = None,
+                       ended_track_ids: Sequence[int] = ()) -> TrackedSkeletonArray:
+    """Convert the tracker's estimates of one frame into a TrackedSkeletonArray (version 2).
+
+    frame_interval: seconds since the previous processed frame, for the velocity in m/s
+    (None: velocity NaN). score_thresholds: (kill_threshold, trigger_threshold) of the
+    tracker for the normalised confidence (None: the TrackerConfig defaults).
+    """
+    estimates = list(estimates)
     msg = TrackedSkeletonArray()
     msg.header = header
     msg.joint_names = list(JOINT_NAMES)
-    msg.skeletons = [tracked_skeleton_msg(e, confidence_threshold) for e in estimates]
+    msg.limb_names = list(LIMB_NAMES)
+    msg.ended_track_ids = [int(t) for t in ended_track_ids]
+    if not estimates:
+        return msg
+    joints = np.stack([np.asarray(e.joints, float).reshape(NUM_JOINTS, 3) for e in estimates])
+    roots = root_positions(joints)
+    facing = headings(joints)
+    if score_thresholds is None:
+        from ..core.tracker import TrackerConfig   # torch: only when the caller gives none
+        score_thresholds = (TrackerConfig.kill_threshold, TrackerConfig.trigger_threshold)
+    kill, trigger = score_thresholds
+    confidence = track_confidences([float(e.score) for e in estimates], kill, trigger)
+    msg.skeletons = []
+    for i, estimate in enumerate(estimates):
+        step = getattr(estimate, 'velocity', None)
+        velocity = None if step is None or not frame_interval else \
+            np.asarray(step, float) / frame_interval
+        msg.skeletons.append(tracked_skeleton_msg(estimate, confidence_threshold, roots[i],
+                                                  facing[i], velocity, confidence[i]))
     return msg

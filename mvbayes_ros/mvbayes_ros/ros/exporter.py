@@ -7,7 +7,14 @@ One line per received mvbayes_msgs/TrackedSkeletonArray:
 
     {"frame": <dataset frame number or null>, "stamp": <float seconds>,
      "tracks": [{"id": <int>, "joints": {"<joint name>": [x, y, z], ...},
-                 "std": {"<joint name>": <metres>, ...}}]}
+                 "std": {"<joint name>": <metres>, ...},
+                 "state": "tentative" | "confirmed" | "lost", "confidence": <0..1>,
+                 "root": [x, y, z], "heading": <rad>, "velocity": [vx, vy, vz] (m/s),
+                 "covariance": {"<joint name>": [9 values, row-major, m^2], ...}}],
+     "ended_track_ids": [<int>, ...]}
+
+The fields are those of mvbayes_msgs/TrackedSkeleton version 2 (documented there); a value
+the message gives as NaN (unknown velocity, a joint without covariance) is null here.
 
 Joint names are the message's (left_hip ... nose for the 14-joint model). Every joint with a
 finite position is written, also those the tracker flags invalid (joint_valid false: low part
@@ -24,7 +31,9 @@ Frame number of a message, first match wins:
 
 `--timing PATH` writes, per message, its stamp and the wall time it was received (the Shelf
 benchmark joins it with replay's publish log to measure latency). `--idle-timeout S` exits once
-messages have stopped for S seconds (after the first one).
+messages have stopped for S seconds (after the first one). `--ready-file PATH` is written once
+the subscription is matched to `--ready-publishers` publishers (and a settle second has
+passed): `replay --wait-ready-file PATH` starts only then, so the first frame is recorded.
 """
 import argparse
 import json
@@ -48,6 +57,16 @@ def stamp_key(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
+def _finite_or_none(value) -> Optional[float]:
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _vector_or_none(values) -> Optional[list]:
+    values = [float(v) for v in values]
+    return values if all(math.isfinite(v) for v in values) else None
+
+
 def skeletons_to_record(msg, frame: Optional[int], states: Optional[Sequence[str]] = None,
                         valid_only: bool = False) -> dict:
     """Turn a TrackedSkeletonArray into the JSON Lines record (a dict)."""
@@ -60,16 +79,29 @@ def skeletons_to_record(msg, frame: Optional[int], states: Optional[Sequence[str
             raise ValueError(f'track {skeleton.track_id}: {len(skeleton.joints)} joints and '
                              f'{len(skeleton.position_std)} std for {len(names)} joint names')
         valid = list(skeleton.joint_valid) or [True] * len(names)
-        joints, std = {}, {}
-        for name, point, spread, ok in zip(names, skeleton.joints, skeleton.position_std,
-                                           valid):
+        covariance = list(skeleton.position_covariance)
+        if len(covariance) != 9 * len(names):
+            covariance = [math.nan] * (9 * len(names))
+        joints, std, cov = {}, {}, {}
+        for j, (name, point, spread, ok) in enumerate(zip(names, skeleton.joints,
+                                                          skeleton.position_std, valid)):
             xyz = (float(point.x), float(point.y), float(point.z))
             if (valid_only and not ok) or not all(math.isfinite(v) for v in xyz):
                 continue
             joints[name] = list(xyz)
-            std[name] = float(spread) if math.isfinite(spread) else None
-        tracks.append({'id': int(skeleton.track_id), 'joints': joints, 'std': std})
-    return {'frame': frame, 'stamp': stamp_seconds(msg.header.stamp), 'tracks': tracks}
+            std[name] = _finite_or_none(spread)
+            cov[name] = _vector_or_none(covariance[9 * j:9 * j + 9])
+        root = skeleton.root_position
+        speed = skeleton.velocity
+        tracks.append({'id': int(skeleton.track_id), 'joints': joints, 'std': std,
+                       'state': STATE_NAMES.get(int(skeleton.state), int(skeleton.state)),
+                       'confidence': _finite_or_none(skeleton.confidence),
+                       'root': _vector_or_none((root.x, root.y, root.z)),
+                       'heading': _finite_or_none(skeleton.heading),
+                       'velocity': _vector_or_none((speed.x, speed.y, speed.z)),
+                       'covariance': cov})
+    return {'frame': frame, 'stamp': stamp_seconds(msg.header.stamp), 'tracks': tracks,
+            'ended_track_ids': [int(t) for t in msg.ended_track_ids]}
 
 
 class FrameResolver:

@@ -51,6 +51,8 @@ import time
 from typing import Dict, List, Optional
 
 from ..data.bag_reading import BagContents, load_qos_overrides, playback_qos, PlaybackQos
+from ..data.bag_upgrade import upgrader_for
+from ..data.bags import make_typestore
 
 
 def resolve_message_type(type_name: str):
@@ -187,6 +189,8 @@ class BagPlayer:
         self.publishers = {}
         self.types = {}
         self.qos: Dict[str, PlaybackQos] = {}
+        self.upgrades = {}
+        self._store = None
         for topic in self.bag.topics.values():
             if topics and not any(fnmatch.fnmatch(topic.name, t) for t in topics):
                 continue
@@ -197,6 +201,9 @@ class BagPlayer:
                 continue
             qos = playback_qos(topic.qos, topic.message_count, depth, overrides.pop(
                 topic.name, None), best_effort)
+            upgrade = self._upgrader(topic)
+            if upgrade is not None:
+                self.upgrades[topic.name] = upgrade
             self.types[topic.name] = msg_type
             self.qos[topic.name] = qos
             self.publishers[topic.name] = node.create_publisher(msg_type, topic.name,
@@ -212,6 +219,24 @@ class BagPlayer:
         self.last = None if end is None else self.bag_start + int(round(end * 1e9))
         if self.last is not None and self.last < self.first:
             raise ValueError(f'--end {end} lies before --start {start}')
+
+    def _upgrader(self, topic):
+        """A converter for a topic recorded with another definition of its type, or None."""
+        if not topic.msgdef:
+            return None
+        try:
+            if self._store is None:
+                self._store = make_typestore()
+            upgrade = upgrader_for(topic.msgtype, topic.msgdef, self._store)
+        except Exception as err:  # noqa: B902 - rosbags parse errors of odd definitions
+            self.log(f'replay: cannot compare the recorded definition of {topic.msgtype} on '
+                     f'{topic.name} with the current one ({err}); playing it as recorded')
+            return None
+        if upgrade is not None:
+            self.log(f'replay: {topic.name} was recorded with another definition of '
+                     f'{topic.msgtype} (e.g. message version 1); converting every message to '
+                     'the current definition')
+        return upgrade
 
     def wait_for_subscribers(self, count: int, pattern: str, timeout: float, spin) -> bool:
         """Wait until each topic matching pattern has `count` matched subscriptions."""
@@ -266,7 +291,8 @@ class BagPlayer:
                     began += time.monotonic() - waited
             self._sleep_until(began + (log_time - self.first) / 1e9 / self.rate, began)
             self._tick_clock(log_time)
-            self.publishers[topic].publish(bytes(raw))
+            upgrade = self.upgrades.get(topic)
+            self.publishers[topic].publish(upgrade(raw) if upgrade else bytes(raw))
             sent += 1
             group_stamp, group_time = log_time, time.time()
         if group_stamp is not None:

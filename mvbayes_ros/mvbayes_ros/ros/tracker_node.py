@@ -28,6 +28,7 @@ from visualization_msgs.msg import MarkerArray
 
 from .conversions import (check_camera_info, InvalidMessage, part_fields_from_msg,
                           skeleton_array_msg, stamp_to_ns)
+from .conversions import FrameInterval
 from .diagnostics import TrackerDiagnostics
 from .markers import SkeletonMarkers
 from .node_common import (input_qos, load_part_network, resolve_calibration_path,  # noqa: F401
@@ -86,6 +87,7 @@ class TrackerNode(Node):
                                        labels=values['marker_labels'])
         self.warnings = ThrottledWarnings(self.get_logger(), values['warning_throttle_period'])
         self._camera_info_checked: Dict[str, Tuple] = {}
+        self.frame_interval = FrameInterval()  # for the skeletons' velocity in m/s
 
         self.skeleton_pub = self.create_publisher(TrackedSkeletonArray, SKELETONS_TOPIC, 10)
         self.marker_pub = (self.create_publisher(MarkerArray, MARKERS_TOPIC, 10)
@@ -255,7 +257,12 @@ class TrackerNode(Node):
                                time.monotonic())
             return
         header = Header(stamp=stamp, frame_id=self.world_frame)
-        message = skeleton_array_msg(estimates, header, self.confidence_threshold)
+        config = self.tracker.config
+        message = skeleton_array_msg(
+            estimates, header, self.confidence_threshold,
+            frame_interval=self.frame_interval.update(group.stamp_ns),
+            score_thresholds=(config.kill_threshold, config.trigger_threshold),
+            ended_track_ids=self.tracker.ended_track_ids)
         self.skeleton_pub.publish(message)
         if self.marker_pub is not None:
             self.marker_pub.publish(

@@ -65,6 +65,7 @@ import numpy as np
 
 from . import benchmark_datasets as datasets
 from .benchmark_datasets import config_dir, frame_inputs, quantise_uint8  # noqa: F401
+from .frame_accounting import describe, unaccounted_frames
 from ..core.skeleton import JOINT_INDEX, JOINT_NAMES, NUM_JOINTS
 from ..data import bags
 from ..evaluation.pcp import evaluate_pcp, PCPResult
@@ -269,6 +270,8 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
     workdir = out.parent
     publish_log = workdir / f'{out.stem}.published.jsonl'
     timing = workdir / f'{out.stem}.timing.jsonl'
+    ready = workdir / f'{out.stem}.record_ready.json'
+    step_report = workdir / f'{out.stem}.step_report.json'
     env = _child_env(args.domain_id, {} if args.no_dds_profile else dds_profile_env())
     python = sys.executable
     dataset = args.benchmark
@@ -294,14 +297,18 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
     tracker_cmd += node_parameter_args(params)
     record_cmd = [python, '-m', 'mvbayes_ros.ros.exporter', '--output', str(out),
                   '--frame-topic', bags.FRAME_TOPIC, '--frame-rate', str(rate),
-                  '--timing', str(timing), '--timeout', str(args.timeout)]
+                  '--timing', str(timing), '--timeout', str(args.timeout),
+                  '--ready-file', str(ready)]
     end = (dataset.frames[-1] - dataset.frames[0] + 0.5) / rate
     replay_cmd = [python, '-m', 'mvbayes_ros.ros.replay', str(bag), '--rate', str(args.rate),
                   '--end', f'{end:.4f}', '--wait-for-subscribers', '1', '--wait-topics', '*',
                   '--wait-timeout', '60', '--delay', '1.5', '--publish-log', str(publish_log)]
     if not args.realtime:
+        # Lossless lock step: start once the recorder is matched to the tracker's output
+        # (the tracker's inputs and our answer topic are matched by replay itself).
         replay_cmd += ['--step-topic', '/mvbayes/skeletons', '--step-timeout',
-                       str(args.step_timeout)]
+                       str(args.step_timeout), '--step-report', str(step_report),
+                       '--wait-ready-file', str(ready)]
     began = time.monotonic()
     tracker = subprocess.Popen(tracker_cmd, env=env, stdout=logs['tracker'],
                                stderr=subprocess.STDOUT)
@@ -337,7 +344,13 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
     if not out.is_file():
         raise RuntimeError(f'the recorder wrote nothing; see {workdir / out.stem}.record.log')
     latencies = _join_latency(publish_log, timing, rate)
-    return _finish_run(seed, out, latencies, wall, args)
+    extra = {}
+    if not args.realtime:
+        missing = unaccounted_frames(dataset.frames, out, step_report, rate)
+        extra['frames_not_tracked'] = float(len(missing))
+        if missing:
+            log(f'lock step, seed {seed}: {describe(missing)}')
+    return _finish_run(seed, out, latencies, wall, args, extra)
 
 
 def write_dataset_parameters(path: Path, dataset) -> Path:
