@@ -210,3 +210,43 @@ def test_lock_step_waits_for_the_consumer(tmp_path):
     assert [round(p['stamp'] * 25) for p in published] == [300, 301, 302, 303]
     gaps = np.diff([p['published'] for p in published])
     assert (gaps > 0.19).all() and (gaps < 2.0).all()
+
+
+def _v1_typestore():
+    from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+    store = get_typestore(Stores.ROS2_JAZZY)
+    folder = Path(__file__).resolve().parent / 'data' / 'msg_v1'
+    for name in ('TrackedSkeleton', 'TrackedSkeletonArray'):
+        store.register(get_types_from_msg((folder / f'{name}.msg').read_text(),
+                                          f'mvbayes_msgs/msg/{name}'))
+    return store
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_a_version_1_skeleton_bag_still_replays(tmp_path, storage):
+    """A bag the old code wrote (message version 1) replays as version 2 messages."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    store = _v1_typestore()
+    assert 'root_position' not in [f for f, _ in store.fielddefs[
+        'mvbayes_msgs/msg/TrackedSkeleton'][1]]
+    bag = tmp_path / 'v1'
+    plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
+    with Writer(bag, version=9, storage_plugin=plugin) as writer:
+        conn = writer.add_connection(TOPIC, 'mvbayes_msgs/msg/TrackedSkeletonArray',
+                                     typestore=store)
+        for frame in (300, 301, 302):
+            stamp = bags.frame_stamp_ns(frame, 25.0)
+            writer.write(conn, stamp, store.serialize_cdr(
+                _skeleton_array(store, stamp, [(7, 0.0)], version=1),
+                'mvbayes_msgs/msg/TrackedSkeletonArray'))
+    records = _run_pipeline(tmp_path, bag, [], ['--frame-rate', '25'], expected=3)
+    assert [r['frame'] for r in records] == [300, 301, 302]
+    track = records[0]['tracks'][0]
+    assert track['id'] == 7 and track['joints']['left_knee'] == [1.0, 0.5, 1.0]
+    assert track['std']['neck'] == pytest.approx(0.02)
+    # Derived from the old fields: hip centre of joints 0 and 3, facing +y, score 2.5.
+    assert track['root'] == pytest.approx([1.5, 0.5, 1.0])
+    assert track['heading'] == pytest.approx(np.pi / 2) and track['confidence'] == 1.0
+    # Not in a version 1 message: unknown.
+    assert track['velocity'] is None and track['covariance']['neck'] is None
+    assert records[0]['ended_track_ids'] == []
