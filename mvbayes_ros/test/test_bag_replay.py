@@ -250,3 +250,42 @@ def test_a_version_1_skeleton_bag_still_replays(tmp_path, storage):
     # Not in a version 1 message: unknown.
     assert track['velocity'] is None and track['covariance']['neck'] is None
     assert records[0]['ended_track_ids'] == []
+
+
+def test_recorder_ready_file_waits_for_a_matched_publisher(tmp_path):
+    """The lock-step handshake: record says when it hears the tracker; replay waits for it."""
+    import rclpy
+    from mvbayes_msgs.msg import TrackedSkeletonArray
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    ready = tmp_path / 'ready.json'
+    recorder = subprocess.Popen(
+        [sys.executable, '-m', 'mvbayes_ros.ros.exporter', '--output', str(tmp_path / 'x.jsonl'),
+         '--ready-file', str(ready), '--timeout', '40'],
+        env=_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    rclpy.init()
+    node = rclpy.create_node('fake_tracker')
+    try:
+        time.sleep(4.0)   # the recorder is up, nobody publishes the skeletons
+        assert recorder.poll() is None, recorder.stdout.read()
+        assert not ready.exists()
+        node.create_publisher(TrackedSkeletonArray, TOPIC,
+                              QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        began = time.monotonic()
+        deadline = began + 20
+        while not ready.exists() and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        assert ready.exists()
+        assert time.monotonic() - began >= 1.0   # matched, then the settle second
+        assert json.loads(ready.read_text())['publishers'] == 1
+    finally:
+        recorder.send_signal(2)
+        recorder.communicate(timeout=20)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    bag = tmp_path / 'bag'
+    _write_bag(bag, 'mcap')
+    replay = subprocess.run(
+        [sys.executable, '-m', 'mvbayes_ros.ros.replay', str(bag), '--wait-ready-file',
+         str(tmp_path / 'never.json'), '--wait-timeout', '1'],
+        env=_env(), capture_output=True, text=True, timeout=60)
+    assert replay.returncode == 3 and 'did not appear within 1.0 s' in replay.stderr

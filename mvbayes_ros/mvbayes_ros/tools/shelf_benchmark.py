@@ -302,13 +302,13 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
     end = (dataset.frames[-1] - dataset.frames[0] + 0.5) / rate
     replay_cmd = [python, '-m', 'mvbayes_ros.ros.replay', str(bag), '--rate', str(args.rate),
                   '--end', f'{end:.4f}', '--wait-for-subscribers', '1', '--wait-topics', '*',
-                  '--wait-timeout', '60', '--delay', '1.5', '--publish-log', str(publish_log)]
+                  '--wait-timeout', '60', '--delay', '1.5', '--publish-log', str(publish_log),
+                  # Start once the recorder is matched to the tracker's output (replay
+                  # itself checks its own publishers and, in lock step, the answer topic).
+                  '--wait-ready-file', str(ready)]
     if not args.realtime:
-        # Lossless lock step: start once the recorder is matched to the tracker's output
-        # (the tracker's inputs and our answer topic are matched by replay itself).
         replay_cmd += ['--step-topic', '/mvbayes/skeletons', '--step-timeout',
-                       str(args.step_timeout), '--step-report', str(step_report),
-                       '--wait-ready-file', str(ready)]
+                       str(args.step_timeout), '--step-report', str(step_report)]
     began = time.monotonic()
     tracker = subprocess.Popen(tracker_cmd, env=env, stdout=logs['tracker'],
                                stderr=subprocess.STDOUT)
