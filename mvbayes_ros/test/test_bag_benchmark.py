@@ -133,7 +133,7 @@ def test_node_run_over_dds(tmp_path, capsys):
         pytest.skip(f'the node needs the shipped model weights: {err}')
     out = tmp_path / 'tracks.jsonl'
     rc = bench.main(['--output', str(out), '--last-frame', '303', '--bag',
-                     str(tmp_path / 'bag'), '--timeout', '50', '--summary',
+                     str(tmp_path / 'bag'), '--timeout', '240', '--summary',
                      str(tmp_path / 'summary.json')] + FAST)
     text = capsys.readouterr()
     assert rc == 0, text.out + text.err

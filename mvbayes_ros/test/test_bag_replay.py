@@ -34,11 +34,11 @@ def _skeleton_array(store, stamp_ns, tracks, version=2):
                   for j in range(len(JOINT_NAMES))]
         valid = [True] * len(JOINT_NAMES)
         valid[-1] = False  # the nose is flagged invalid
-        fields = dict(
-            track_id=track_id, state=1, age=3, frames_unobserved=0, score=2.5, joints=points,
-            position_std=np.full(len(JOINT_NAMES), 0.02, np.float32),
-            joint_confidence=np.ones(len(JOINT_NAMES), np.float32),
-            joint_valid=np.array(valid, bool))
+        fields = {
+            'track_id': track_id, 'state': 1, 'age': 3, 'frames_unobserved': 0, 'score': 2.5,
+            'joints': points, 'position_std': np.full(len(JOINT_NAMES), 0.02, np.float32),
+            'joint_confidence': np.ones(len(JOINT_NAMES), np.float32),
+            'joint_valid': np.array(valid, bool)}
         if version >= 2:
             covariance = np.tile(np.diag([1e-4, 2e-4, 9e-4]).ravel(), len(JOINT_NAMES))
             fields.update(
@@ -46,7 +46,7 @@ def _skeleton_array(store, stamp_ns, tracks, version=2):
                 heading=0.25, velocity=types['geometry_msgs/msg/Vector3'](x=0.5, y=0.0, z=0.0),
                 position_covariance=covariance.astype(np.float32), confidence=0.75)
         skeletons.append(types['mvbayes_msgs/msg/TrackedSkeleton'](**fields))
-    array = dict(header=header, joint_names=list(JOINT_NAMES), skeletons=skeletons)
+    array = {'header': header, 'joint_names': list(JOINT_NAMES), 'skeletons': skeletons}
     if version >= 2:
         array.update(limb_names=list(LIMB_NAMES), ended_track_ids=np.array([5], np.uint32))
     return types['mvbayes_msgs/msg/TrackedSkeletonArray'](**array)

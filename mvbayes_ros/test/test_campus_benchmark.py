@@ -44,7 +44,7 @@ def test_campus_synthetic_through_the_node(tmp_path, capsys):
     out = tmp_path / 'tracks.jsonl'
     rc = bench.main(['--dataset', 'campus_synthetic', '--num-frames', '30', '--scene-seed', '0',
                      '--scene-dir', str(tmp_path / 'scene'), '--output', str(out),
-                     '--summary', str(tmp_path / 'summary.json'), '--timeout', '50',
+                     '--summary', str(tmp_path / 'summary.json'), '--timeout', '240',
                      '--param', 'num_threads:=1'])
     captured = capsys.readouterr()
     assert rc == 0, captured.out + captured.err

@@ -14,7 +14,7 @@ FAST = {'num_samples': 100, 'refine_samples': 20, 'motion_model': 'constant_velo
 
 
 def _standing(facing_yaw: float, at=(1.0, 2.0)) -> np.ndarray:
-    """A pose (J, 3) facing yaw: its left-to-right direction is the facing turned by -90 deg."""
+    """Return a pose (J, 3) facing yaw (left-to-right = the facing turned by -90 deg)."""
     right = np.array([np.sin(facing_yaw), -np.cos(facing_yaw), 0.0])
     joints = np.zeros((NUM_JOINTS, 3))
     joints[:] = [at[0], at[1], 1.0]

@@ -190,6 +190,35 @@ def test_bag_loop_resets_tracks_and_keeps_tracking(run):
     assert {s.track_id for s in before[-1].skeletons} <= deleted
 
 
+def test_skeleton_message_version_2_fields(run):
+    """Root, velocity in m/s, covariance and confidence from the node; ended tracks listed."""
+    before, after = first_pass(run)
+    frames = run['frames']
+    speeds = []
+    for message in before:
+        assert len(message.limb_names) == 14
+        k = int(round(stamp_of(message) * FPS))
+        for skeleton in message.skeletons:
+            assert len(skeleton.position_covariance) == 9 * 14
+            assert 0.0 <= skeleton.confidence <= 1.0
+            if skeleton.state != TrackedSkeleton.CONFIRMED or stamp_of(message) < 0.6:
+                continue
+            root = np.array([skeleton.root_position.x, skeleton.root_position.y,
+                             skeleton.root_position.z])
+            hips = frames[k].joints[:, [0, 3]].mean(1)              # true hip centres
+            assert np.linalg.norm(hips - root, axis=1).min() < 0.1
+            velocity = np.array([skeleton.velocity.x, skeleton.velocity.y, skeleton.velocity.z])
+            if np.isfinite(velocity).all():
+                speeds.append(np.linalg.norm(velocity))
+            cov = np.asarray(skeleton.position_covariance).reshape(14, 3, 3)
+            np.testing.assert_allclose(np.trace(cov, axis1=1, axis2=2),
+                                       np.square(skeleton.position_std), rtol=1e-3, atol=1e-8)
+    # People walk: m/s, not m per frame (25 times smaller).
+    assert speeds and 0.2 < np.median(speeds) < 3.0, speeds
+    ended = {t for m in after for t in m.ended_track_ids}
+    assert {s.track_id for s in before[-1].skeletons} <= ended
+
+
 def test_markers_are_well_formed(run):
     arrays = run['markers']
     assert arrays

@@ -131,7 +131,7 @@ def _enum_name(value) -> str:
 
 def playback_qos(recorded: Sequence, message_count: int, depth: int = 10,
                  override: Optional[dict] = None, best_effort: bool = False) -> PlaybackQos:
-    """QoS to replay a topic with, from its recorded publishers' profiles.
+    """Return the QoS to replay a topic with, from its recorded publishers' profiles.
 
     As `ros2 bag play`: reliable only if every recorded publisher was reliable (a best-effort
     publisher's subscribers expect losses, and a reliable one matches both kinds of

@@ -103,7 +103,7 @@ class StepWaiter:
         self.seen.add(int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec))
 
     def matched(self) -> bool:
-        """Whether the answering publisher is matched (our subscription sees it)."""
+        """Return True once our answer subscription sees the answering publisher."""
         return self.subscription.get_publisher_count() > 0
 
     def __call__(self, log_time_ns: int, idle=None):
@@ -221,7 +221,7 @@ class BagPlayer:
             raise ValueError(f'--end {end} lies before --start {start}')
 
     def _upgrader(self, topic):
-        """A converter for a topic recorded with another definition of its type, or None."""
+        """Return a converter for a topic recorded with another definition of its type."""
         if not topic.msgdef:
             return None
         try:

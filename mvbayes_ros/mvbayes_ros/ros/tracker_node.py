@@ -88,6 +88,7 @@ class TrackerNode(Node):
         self.warnings = ThrottledWarnings(self.get_logger(), values['warning_throttle_period'])
         self._camera_info_checked: Dict[str, Tuple] = {}
         self.frame_interval = FrameInterval()  # for the skeletons' velocity in m/s
+        self._ended_by_reset = []
 
         self.skeleton_pub = self.create_publisher(TrackedSkeletonArray, SKELETONS_TOPIC, 10)
         self.marker_pub = (self.create_publisher(MarkerArray, MARKERS_TOPIC, 10)
@@ -229,6 +230,8 @@ class TrackerNode(Node):
             if event.kind == 'time_jump':
                 self.get_logger().warning(event.detail + '; tracks reset')
                 self.tracker.reset()
+                # Reported with the next frame: the next step starts a new ended list.
+                self._ended_by_reset += self.tracker.ended_track_ids
             elif event.kind == 'camera_dead':
                 self.get_logger().warning(event.detail)
             else:
@@ -258,15 +261,16 @@ class TrackerNode(Node):
             return
         header = Header(stamp=stamp, frame_id=self.world_frame)
         config = self.tracker.config
+        ended, self._ended_by_reset = self._ended_by_reset + self.tracker.ended_track_ids, []
         message = skeleton_array_msg(
             estimates, header, self.confidence_threshold,
             frame_interval=self.frame_interval.update(group.stamp_ns),
             score_thresholds=(config.kill_threshold, config.trigger_threshold),
-            ended_track_ids=self.tracker.ended_track_ids)
+            ended_track_ids=ended)
         self.skeleton_pub.publish(message)
         if self.marker_pub is not None:
             self.marker_pub.publish(
-                self.markers.build(estimates, header, self.tracker.ended_track_ids))
+                self.markers.build(estimates, header, ended))
         now = time.monotonic()
         confirmed = sum(1 for s in message.skeletons if s.state != TrackedSkeleton.TENTATIVE)
         self.diagnostics.record_frame(now, now - first_arrival, len(estimates), confirmed,

@@ -302,7 +302,8 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
     end = (dataset.frames[-1] - dataset.frames[0] + 0.5) / rate
     replay_cmd = [python, '-m', 'mvbayes_ros.ros.replay', str(bag), '--rate', str(args.rate),
                   '--end', f'{end:.4f}', '--wait-for-subscribers', '1', '--wait-topics', '*',
-                  '--wait-timeout', '60', '--delay', '1.5', '--publish-log', str(publish_log),
+                  '--wait-timeout', str(args.timeout), '--delay', '1.5',
+                  '--publish-log', str(publish_log),
                   # Start once the recorder is matched to the tracker's output (replay
                   # itself checks its own publishers and, in lock step, the answer topic).
                   '--wait-ready-file', str(ready)]
