@@ -66,6 +66,18 @@ def _write_bag(path, storage, frames=(300, 301, 302, 303, 304)):
                 msg, 'mvbayes_msgs/msg/TrackedSkeletonArray'))
 
 
+def _assert_paced(times, period):
+    """Messages went out `period` apart, allowing for a loaded machine.
+
+    replay schedules every message on an absolute clock, so one late message is followed by
+    quick ones that catch up: the median gap and the whole span are what must be right (both
+    near zero when timing is ignored, half the period at twice the rate).
+    """
+    gaps = np.diff(times)
+    assert 0.6 * period <= np.median(gaps) <= 2.0 * period, gaps
+    assert times[-1] - times[0] >= 0.6 * period * len(gaps), gaps
+
+
 def _run_pipeline(tmp_path, bag, replay_args, record_args, expected):
     out = tmp_path / 'tracks.jsonl'
     recorder = subprocess.Popen(
@@ -135,7 +147,7 @@ def test_replay_to_record_over_dds(tmp_path, storage):
     published = [json.loads(line) for line in (tmp_path / 'published.jsonl').open()]
     times = np.array([p['published'] for p in published])
     # Original timing: 25 Hz, i.e. 40 ms between frames.
-    np.testing.assert_allclose(np.diff(times), 0.04, atol=0.02)
+    _assert_paced(times, 0.04)
 
 
 def test_replay_rate_and_offsets(tmp_path):
@@ -148,7 +160,7 @@ def test_replay_rate_and_offsets(tmp_path):
     assert [r['frame'] for r in records] == [None, None, None]  # no frame source given
     assert [r['stamp'] for r in records] == pytest.approx([12.04, 12.08, 12.12])
     published = [json.loads(line) for line in (tmp_path / 'published.jsonl').open()]
-    np.testing.assert_allclose(np.diff([p['published'] for p in published]), 0.08, atol=0.03)
+    _assert_paced([p['published'] for p in published], 0.08)
 
 
 def test_frame_resolver_prefers_the_frame_topic():
@@ -258,20 +270,26 @@ def test_recorder_ready_file_waits_for_a_matched_publisher(tmp_path):
     from mvbayes_msgs.msg import TrackedSkeletonArray
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     ready = tmp_path / 'ready.json'
+    # A topic of this test only: no publisher of another test (or a stale one) can match it.
+    topic = f'/ready_test_{os.getpid()}/skeletons'
     recorder = subprocess.Popen(
         [sys.executable, '-m', 'mvbayes_ros.ros.exporter', '--output', str(tmp_path / 'x.jsonl'),
-         '--ready-file', str(ready), '--timeout', '40'],
+         '--ready-file', str(ready), '--timeout', '60', '--topic', topic],
         env=_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     rclpy.init()
     node = rclpy.create_node('fake_tracker')
     try:
-        time.sleep(4.0)   # the recorder is up, nobody publishes the skeletons
-        assert recorder.poll() is None, recorder.stdout.read()
+        deadline = time.monotonic() + 90
+        while node.count_subscribers(topic) == 0:   # the recorder is up ...
+            assert recorder.poll() is None, recorder.stdout.read()
+            assert time.monotonic() < deadline, 'recorder not discovered'
+            rclpy.spin_once(node, timeout_sec=0.1)
+        time.sleep(3.0)   # ... and nobody publishes the skeletons
         assert not ready.exists()
-        node.create_publisher(TrackedSkeletonArray, TOPIC,
+        node.create_publisher(TrackedSkeletonArray, topic,
                               QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         began = time.monotonic()
-        deadline = began + 20
+        deadline = began + 40
         while not ready.exists() and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.1)
         assert ready.exists()

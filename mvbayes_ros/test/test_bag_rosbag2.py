@@ -55,6 +55,24 @@ def test_rosbag2_version_4_bags_are_read(name):
         bag.close()
 
 
+@pytest.mark.parametrize('name, version, counts', [
+    ('seek_mcap_v6', 6, {'topic1': 5}),
+    ('cdr_test_sqlite3_v7', 7, {'/array_topic': 4, '/test_topic': 3})])
+def test_rosbag2_version_6_and_7_bags_are_read(name, version, counts):
+    bag = BagContents(ROSBAG2_BAGS / name)
+    try:
+        assert bag.version == version
+        assert {t.name: t.message_count for t in bag.topics.values()} == counts
+        messages = list(bag.messages(list(counts)))
+        assert len(messages) == sum(counts.values())
+        assert all(bag.topics[t].msgdef for t in counts)   # definitions are stored
+    finally:
+        bag.close()
+    # Their test_msgs types are not installed here: a clear error, not "0 messages".
+    result = _replay(ROSBAG2_BAGS / name)
+    assert result.returncode == 2 and 'no topic to play' in result.stderr
+
+
 def test_playback_qos_rules_and_overrides():
     from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, \
         QosReliability, QosTime

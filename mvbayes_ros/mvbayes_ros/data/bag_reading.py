@@ -73,8 +73,9 @@ class BagContents:
                 raise ValueError(f'bag {self.path}: topic {conn.topic} has two types, '
                                  f'{topic.msgtype} and {conn.msgtype}')
             topic.message_count += int(conn.msgcount)
-            if not topic.msgdef and getattr(conn.msgdef, 'data', ''):
-                topic.msgdef = conn.msgdef.data
+            stored = conn.msgdef
+            if not topic.msgdef and getattr(stored.format, 'name', '') == 'MSG' and stored.data:
+                topic.msgdef = stored.data   # ros2msg text; IDL definitions are not compared
             topic.qos.extend(getattr(conn.ext, 'offered_qos_profiles', None) or [])
         self.message_count = int(self.reader.message_count)
         self.start_ns = int(self.reader.start_time) if self.message_count else None
