@@ -133,6 +133,7 @@ def test_replay_plays_a_rosbag2_bag_with_clock_for_sim_time_nodes(tmp_path):
     # 4.5 s of bag time at rate 2: a 0.25 s sim-time timer fires about 18 times.
     assert len(fired) >= 8, fired
     assert all(TALKER_START_NS <= t <= TALKER_START_NS + 5_000_000_000 for t in fired)
+    assert fired == sorted(fired)   # bag time never runs backwards
 
 
 def test_replay_bags_that_play_nothing_are_errors(tmp_path):

@@ -106,14 +106,12 @@ class StepWaiter:
         """Return True once our answer subscription sees the answering publisher."""
         return self.subscription.get_publisher_count() > 0
 
-    def __call__(self, log_time_ns: int, idle=None):
+    def __call__(self, log_time_ns: int):
         """Spin until the answer for log_time_ns arrived or the timeout passed."""
         import rclpy
         deadline = time.monotonic() + self.timeout
         while log_time_ns not in self.seen and time.monotonic() < deadline and rclpy.ok():
             rclpy.spin_once(self.node, timeout_sec=0.01)
-            if idle is not None:
-                idle()
         if log_time_ns in self.seen:
             self.answered.append(log_time_ns)
         else:
@@ -253,8 +251,13 @@ class BagPlayer:
         if self.clock is not None:
             self.clock.publish(bag_time_ns, force)
 
-    def _sleep_until(self, wall: float, began: float):
-        """Sleep until monotonic time `wall`, publishing the clock in between."""
+    def _sleep_until(self, wall: float, began: Optional[float]):
+        """Sleep until monotonic time `wall`, publishing the clock in between.
+
+        began: wall time of the bag's `first` (the clock runs from there), or None to hold
+        the clock at `first` (before playback starts: sim time must not run ahead and jump
+        back).
+        """
         while True:
             now = time.monotonic()
             if now >= wall:
@@ -262,8 +265,13 @@ class BagPlayer:
             if self.clock is None:
                 time.sleep(wall - now)
                 return
-            self._tick_clock(self.first + int((now - began) * self.rate * 1e9))
+            elapsed = 0.0 if began is None else now - began
+            self._tick_clock(self.first + int(elapsed * self.rate * 1e9))
             time.sleep(min(wall - now, self.clock.period))
+
+    def hold(self, seconds: float):
+        """Wait before playback, the clock (if any) standing at the bag's start."""
+        self._sleep_until(time.monotonic() + seconds, None)
 
     def play_once(self, publish_log=None, should_stop=lambda: False, step=None) -> int:
         """Play [first, last] once in real time scaled by rate; return messages published.
@@ -417,7 +425,7 @@ def main(argv=None) -> int:
             node.get_logger().error(problem)
             return 3
         if args.delay > 0:
-            player._sleep_until(time.monotonic() + args.delay, time.monotonic())
+            player.hold(args.delay)
         while True:
             began = time.monotonic()
             sent = player.play_once(log, should_stop=lambda: not rclpy.ok(), step=step)
