@@ -606,7 +606,10 @@ def build_parser():
     parser.add_argument('--realtime', action='store_true',
                         help='replay at the frame rate x rate without waiting for the tracker')
     parser.add_argument('--rate', type=float, default=1.0, help='replay speed factor')
-    parser.add_argument('--step-timeout', type=float, default=10.0,
+    # Long: a frame normally always gets an answer (an empty array too), so the timeout only
+    # matters for a lost one, while a frame on a loaded machine took over 10 s (shipped
+    # models, load average 14).
+    parser.add_argument('--step-timeout', type=float, default=60.0,
                         help='lock step: longest wait for the answer to a frame (s)')
     parser.add_argument('--drain', type=float, default=1.0,
                         help='seconds to wait for late answers after the replay ended')
