@@ -213,8 +213,9 @@ def test_skeleton_message_version_2_fields(run):
             cov = np.asarray(skeleton.position_covariance).reshape(14, 3, 3)
             np.testing.assert_allclose(np.trace(cov, axis1=1, axis2=2),
                                        np.square(skeleton.position_std), rtol=1e-3, atol=1e-8)
-    # People walk: m/s, not m per frame (25 times smaller).
-    assert speeds and 0.2 < np.median(speeds) < 3.0, speeds
+    # These people sway on the spot (true hip speed ~0.04 m/s): the velocity is known and
+    # small (the m/frame -> m/s scaling is checked in test_msgs_version2).
+    assert speeds and max(speeds) < 3.0, speeds
     ended = {t for m in after for t in m.ended_track_ids}
     assert {s.track_id for s in before[-1].skeletons} <= ended
 
