@@ -699,8 +699,9 @@ class Tracker:
             state = 'tentative'
         return TrackEstimate(track.track_id, track.mean.copy(), track.spread.copy(),
                              track.confidence.copy(), track.age, track.frames_unobserved,
-                             state, track.score, track.covariance.copy(),
-                             None if track.velocity is None else track.velocity.copy())
+                             state, track.score,
+                             *(None if v is None else v.copy()
+                               for v in (track.covariance, track.velocity)))
 
     # ---------------------------------------------------------------- new people
     def _initialise(self, obs: FrameObservation):
