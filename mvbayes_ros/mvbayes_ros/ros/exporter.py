@@ -9,7 +9,14 @@ One line per received mvbayes_msgs/TrackedSkeletonArray:
 
     {"frame": <dataset frame number or null>, "stamp": <float seconds>,
      "tracks": [{"id": <int>, "joints": {"<joint name>": [x, y, z], ...},
-                 "std": {"<joint name>": <metres>, ...}}]}
+                 "std": {"<joint name>": <metres>, ...},
+                 "state": "tentative" | "confirmed" | "lost", "confidence": <0..1>,
+                 "root": [x, y, z], "heading": <rad>, "velocity": [vx, vy, vz] (m/s),
+                 "covariance": {"<joint name>": [9 values, row-major, m^2], ...}}],
+     "ended_track_ids": [<int>, ...]}
+
+The fields are those of mvbayes_msgs/TrackedSkeleton version 2 (documented there); a value
+the message gives as NaN (unknown velocity, a joint without covariance) is null here.
 
 Joint names are the message's (left_hip ... nose for the 14-joint model). Every joint with a
 finite position is written, also those the tracker flags invalid (joint_valid false: low part
@@ -26,7 +33,9 @@ Frame number of a message, first match wins:
 
 `--timing PATH` writes, per message, its stamp and the wall time it was received (the Shelf
 benchmark joins it with replay's publish log to measure latency). `--idle-timeout S` exits once
-messages have stopped for S seconds (after the first one).
+messages have stopped for S seconds (after the first one). `--ready-file PATH` is written once
+the subscription is matched to `--ready-publishers` publishers (and a settle second has
+passed): `replay --wait-ready-file PATH` starts only then, so the first frame is recorded.
 """
 import argparse
 import json
@@ -50,6 +59,16 @@ def stamp_key(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
+def _finite_or_none(value) -> Optional[float]:
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _vector_or_none(values) -> Optional[list]:
+    values = [float(v) for v in values]
+    return values if all(math.isfinite(v) for v in values) else None
+
+
 def skeletons_to_record(msg, frame: Optional[int], states: Optional[Sequence[str]] = None,
                         valid_only: bool = False) -> dict:
     """Turn a TrackedSkeletonArray into the JSON Lines record (a dict)."""
@@ -62,16 +81,29 @@ def skeletons_to_record(msg, frame: Optional[int], states: Optional[Sequence[str
             raise ValueError(f'track {skeleton.track_id}: {len(skeleton.joints)} joints and '
                              f'{len(skeleton.position_std)} std for {len(names)} joint names')
         valid = list(skeleton.joint_valid) or [True] * len(names)
-        joints, std = {}, {}
-        for name, point, spread, ok in zip(names, skeleton.joints, skeleton.position_std,
-                                           valid):
+        covariance = list(skeleton.position_covariance)
+        if len(covariance) != 9 * len(names):
+            covariance = [math.nan] * (9 * len(names))
+        joints, std, cov = {}, {}, {}
+        for j, (name, point, spread, ok) in enumerate(zip(names, skeleton.joints,
+                                                          skeleton.position_std, valid)):
             xyz = (float(point.x), float(point.y), float(point.z))
             if (valid_only and not ok) or not all(math.isfinite(v) for v in xyz):
                 continue
             joints[name] = list(xyz)
-            std[name] = float(spread) if math.isfinite(spread) else None
-        tracks.append({'id': int(skeleton.track_id), 'joints': joints, 'std': std})
-    return {'frame': frame, 'stamp': stamp_seconds(msg.header.stamp), 'tracks': tracks}
+            std[name] = _finite_or_none(spread)
+            cov[name] = _vector_or_none(covariance[9 * j:9 * j + 9])
+        root = skeleton.root_position
+        speed = skeleton.velocity
+        tracks.append({'id': int(skeleton.track_id), 'joints': joints, 'std': std,
+                       'state': STATE_NAMES.get(int(skeleton.state), int(skeleton.state)),
+                       'confidence': _finite_or_none(skeleton.confidence),
+                       'root': _vector_or_none((root.x, root.y, root.z)),
+                       'heading': _finite_or_none(skeleton.heading),
+                       'velocity': _vector_or_none((speed.x, speed.y, speed.z)),
+                       'covariance': cov})
+    return {'frame': frame, 'stamp': stamp_seconds(msg.header.stamp), 'tracks': tracks,
+            'ended_track_ids': [int(t) for t in msg.ended_track_ids]}
 
 
 class FrameResolver:
@@ -125,7 +157,8 @@ class Recorder:
             # they normally arrive before the tracker's output for that stamp.
             node.create_subscription(Header, frame_topic, self.resolver.add_frame_message,
                                      reliable)
-        node.create_subscription(TrackedSkeletonArray, topic, self._on_skeletons, reliable)
+        self.subscription = node.create_subscription(TrackedSkeletonArray, topic,
+                                                     self._on_skeletons, reliable)
 
     def _open_bag(self, bag, topic):
         from rosbags.rosbag2 import StoragePlugin, Writer
@@ -183,7 +216,54 @@ def build_parser():
     parser.add_argument('--idle-timeout', type=float, default=0.0,
                         help='stop when no message came for this long after the first')
     parser.add_argument('--timeout', type=float, default=0.0, help='stop after this long')
+    parser.add_argument('--ready-file', metavar='PATH',
+                        help='write this file once the subscription is matched to '
+                        '--ready-publishers publishers (replay --wait-ready-file waits for it)')
+    parser.add_argument('--ready-publishers', type=int, default=1, metavar='N')
     return parser
+
+
+def _check_writable(path, option: str):
+    """Fail early, in one line, on an output that cannot be written."""
+    try:
+        with open(path, 'w'):
+            pass
+    except OSError as err:
+        raise ValueError(f'cannot write {option} {path}: {err.strerror or err}') from err
+
+
+# Once our subscription sees the publisher, the publisher's side of the match follows within
+# milliseconds (both come from one discovery exchange); this margin covers a loaded machine.
+READY_SETTLE_S = 1.0
+
+
+class ReadySignal:
+    """Writes the ready file once the recorder has been matched for READY_SETTLE_S."""
+
+    def __init__(self, path, subscription, publishers: int):
+        self.path = Path(path)
+        self.subscription = subscription
+        self.publishers = int(publishers)
+        self.matched_since = None
+        self.done = False
+        if self.path.exists():
+            self.path.unlink()
+
+    def poll(self, now: float):
+        """Check the match; write the file when due."""
+        if self.done:
+            return
+        if self.subscription.get_publisher_count() < self.publishers:
+            self.matched_since = None
+            return
+        if self.matched_since is None:
+            self.matched_since = now
+        if now - self.matched_since >= READY_SETTLE_S:
+            partial = self.path.with_name(self.path.name + '.part')
+            partial.write_text(json.dumps({'publishers': self.subscription.get_publisher_count(),
+                                           'topic': self.subscription.topic_name}) + '\n')
+            partial.replace(self.path)  # atomic: a reader never sees a half-written file
+            self.done = True
 
 
 def main(argv=None) -> int:
@@ -200,6 +280,14 @@ def main(argv=None) -> int:
     if args.bag and Path(args.bag).exists():
         print(f'record: error: bag {args.bag} exists', file=sys.stderr)
         return 2
+    try:
+        for option, path in (('--output', args.output), ('--timing', args.timing),
+                             ('--ready-file', args.ready_file)):
+            if path:
+                _check_writable(path, option)
+    except ValueError as err:
+        print(f'record: error: {err}', file=sys.stderr)
+        return 2
     rclpy.init(args=sys.argv)
     node = rclpy.create_node('record')
     recorder = None
@@ -207,9 +295,13 @@ def main(argv=None) -> int:
         recorder = Recorder(node, args.output, args.topic, args.bag,
                             FrameResolver(args.frame_rate, args.frame_offset), args.frame_topic,
                             args.states, args.timing, args.valid_only)
+        ready = (ReadySignal(args.ready_file, recorder.subscription, args.ready_publishers)
+                 if args.ready_file else None)
         began = time.monotonic()
         while rclpy.ok():
-            rclpy.spin_once(node, timeout_sec=0.1)
+            rclpy.spin_once(node, timeout_sec=0.1 if ready is None or ready.done else 0.02)
+            if ready is not None:
+                ready.poll(time.monotonic())
             if args.max_messages and recorder.count >= args.max_messages:
                 break
             now = time.monotonic()

@@ -35,6 +35,7 @@ from visualization_msgs.msg import MarkerArray
 
 from .conversions import (check_camera_info, InvalidMessage, part_fields_from_msg,
                           skeleton_array_msg, stamp_to_ns)
+from .conversions import FrameInterval
 from .diagnostics import TrackerDiagnostics
 from .live_parameters import LiveParameters
 from .markers import SkeletonMarkers
@@ -105,6 +106,8 @@ class TrackerNode(Node):
                                        labels=values['marker_labels'])
         self.warnings = ThrottledWarnings(self.get_logger(), values['warning_throttle_period'])
         self._camera_info_checked: Dict[str, Tuple] = {}
+        self.frame_interval = FrameInterval()  # for the skeletons' velocity in m/s
+        self._ended_by_reset = []
 
         self.skeleton_pub = self.create_publisher(TrackedSkeletonArray, SKELETONS_TOPIC, 10)
         self.marker_pub = (self.create_publisher(MarkerArray, MARKERS_TOPIC, 10)
@@ -265,6 +268,8 @@ class TrackerNode(Node):
                 # The cameras agree that time moved (bag loop): tracks and offsets start over.
                 self.warnings.warn(key, event.detail + '; tracks reset', now)
                 self.tracker.reset()
+                # Reported with the next frame: the next step starts a new ended list.
+                self._ended_by_reset += self.tracker.ended_track_ids
                 self.clock_offsets.reset()
             elif event.kind == 'quarantined':
                 self.warnings.warn(key, event.detail, now)
@@ -298,11 +303,17 @@ class TrackerNode(Node):
                                f'tracker failed on frame {group.stamp:.3f}: {err!r}', now)
             return
         header = Header(stamp=stamp, frame_id=self.world_frame)
-        message = skeleton_array_msg(estimates, header, self.confidence_threshold)
+        config = self.tracker.config
+        ended, self._ended_by_reset = self._ended_by_reset + self.tracker.ended_track_ids, []
+        message = skeleton_array_msg(
+            estimates, header, self.confidence_threshold,
+            frame_interval=self.frame_interval.update(group.stamp_ns),
+            score_thresholds=(config.kill_threshold, config.trigger_threshold),
+            ended_track_ids=ended)
         self.skeleton_pub.publish(message)
         if self.marker_pub is not None:
             self.marker_pub.publish(
-                self.markers.build(estimates, header, self.tracker.ended_track_ids))
+                self.markers.build(estimates, header, ended))
         now = time.monotonic()
         confirmed = sum(1 for s in message.skeletons if s.state != TrackedSkeleton.TENTATIVE)
         self.diagnostics.record_frame(now, now - first_arrival, len(estimates), confirmed,

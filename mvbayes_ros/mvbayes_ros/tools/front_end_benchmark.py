@@ -134,14 +134,14 @@ def node_rate(front_end: str, model: Path, scene, frames: int, warmup: int, thre
                   for c in rig.cameras]
     answered = set()
     player.create_subscription(
-        TrackedSkeletonArray, '/mvbayes/skeletons',
+        TrackedSkeletonArray, '/skeletons',
         lambda m: answered.add(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec),
         QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     tracked = []
     try:
         deadline = time.monotonic() + 60
         while any(p.get_subscription_count() == 0 for p in publishers) \
-                or player.count_publishers('/mvbayes/skeletons') == 0:
+                or player.count_publishers('/skeletons') == 0:
             if node.poll() is not None or time.monotonic() > deadline:
                 raise RuntimeError('tracker node did not start: '
                                    + (node.communicate()[0] or '')[-2000:])
