@@ -56,14 +56,21 @@ mvbayes_tracker:
       seen_confidence: 0.3
       refine_prior_std: 0.2
       exclusion_radius: 0.25
+      exclusion_tolerance: 0.03
+      exclusion_reach: 0.5
       limb_length_tolerance: 0.02
       own_limb_margin: 0.03
+      own_limb_frames: 3
+      own_limb_outlier: 0.1
       proposal_fraction: 0.2
       proposal_radius: 0.5
       proposal_min_pairs: 2
       ray_proposal_radius: 0.3
       claim_radius: 0.1
       floor_depth_gain: 0.3
+      floor_frames: 5
+      min_ray_descent: 0.15
+      max_floor_shift: 0.3
       tracking: true
       peak_threshold: 0.3
       epipolar_threshold_px: 15.0
@@ -75,6 +82,7 @@ mvbayes_tracker:
       pose_distance_threshold: 0.3
       reseed_margin: 1.0
       reacquire_ray_distance: 0.08
+      max_reacquire_distance: 1.5
       trigger_threshold: 2.0
       kill_threshold: 0.5
       frames_kept: 10
@@ -86,4 +94,5 @@ mvbayes_tracker:
       # world_bounds: [xmin, ymin, zmin, xmax, ymax, zmax]  (unset: none)
       estimate_weights: joint
       track_velocity: 0.2
+      max_body_step: 0.2
       subtraction_radius_px: 12.0

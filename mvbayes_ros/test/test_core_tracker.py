@@ -2,6 +2,7 @@
 from mvbayes_ros.core.build import build_tracker
 from mvbayes_ros.core.fields import FrameFields
 from mvbayes_ros.core.observation import FrameObservation
+from mvbayes_ros.core.track import Track
 from mvbayes_ros.core.tracker import TrackerConfig
 from mvbayes_ros.data.synthetic import make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene
 import numpy as np
@@ -16,6 +17,14 @@ def _scene(num_people=3, frames=20, seed=0, cameras=5, **kwargs):
     rig = make_ring_rig(cameras)
     return rig, SyntheticScene(rig, SceneConfig(num_people=num_people, num_frames=frames,
                                                 **kwargs), seed=seed)
+
+
+def _track(track_id, **memory):
+    """Return a bare track (one zero sample) with the given memory fields."""
+    track = Track.start(track_id, torch.zeros((1, 14, 3)), None, TrackerConfig())
+    for name, value in memory.items():
+        setattr(track, name, value)
+    return track
 
 
 def _errors(estimates, truth):
@@ -52,7 +61,7 @@ def test_refinement_moves_a_perturbed_joint_back():
     groups = torch.arange(len(obs.groups)).repeat_interleave(10)
     refined = samples
     for _ in range(3):
-        refined = tracker._refine(obs, refined, groups)
+        refined = tracker.refinement.refine(obs, refined, groups)
     before = (samples[:, 8] - truth[8]).norm(dim=-1).mean()
     after = (refined[:, 8] - truth[8]).norm(dim=-1).mean()
     assert after < 0.5 * before
@@ -190,12 +199,10 @@ def test_cameras_with_lens_distortion_track():
 
 
 def test_a_track_one_view_sees_is_kept_longer_than_an_unseen_one():
-    from mvbayes_ros.core.tracker import _Track
     rig, _ = _scene(num_people=0, frames=1)
     tracker = build_tracker(rig, {**FAST, 'frames_kept': 3, 'frames_kept_one_view': 8,
                                   'kill_threshold': 0.5})
-    seen, unseen = (_Track(k, torch.zeros((1, 14, 3)), None, mean=np.full((14, 3), 2.0 * k))
-                    for k in range(2))
+    seen, unseen = (_track(k, mean=np.full((14, 3), 2.0 * k)) for k in range(2))
     seen.one_view_sees, unseen.one_view_sees = True, False
     tracker.tracks = [seen, unseen]
     alive = []
@@ -209,13 +216,11 @@ def test_a_track_one_view_sees_is_kept_longer_than_an_unseen_one():
 
 
 def test_a_confirmed_track_one_view_sees_stays_confirmed_for_a_while():
-    from mvbayes_ros.core.tracker import _Track
     rig, _ = _scene(num_people=0, frames=1)
     tracker = build_tracker(rig, {**FAST, 'frames_kept': 3, 'frames_kept_one_view': 8,
                                   'one_view_confirmed_frames': 4, 'kill_threshold': 0.5})
-    tracks = [_Track(k, torch.zeros((1, 14, 3)), None, mean=np.full((14, 3), 2.0 * k),
-                     spread=np.zeros(14), confidence=np.ones(14), observed_frames=2)
-              for k in range(3)]
+    tracks = [_track(k, mean=np.full((14, 3), 2.0 * k), spread=np.zeros(14),
+                     confidence=np.ones(14), observed_frames=2) for k in range(3)]
     tracks[0].one_view_sees = tracks[2].one_view_sees = True
     tracks[2].observed_frames = 1                     # never confirmed: tentative, then lost
     tracker.tracks = tracks
@@ -224,23 +229,22 @@ def test_a_confirmed_track_one_view_sees_stays_confirmed_for_a_while():
         for track in tracker.tracks:
             track.kill_score = 0.0                    # below the kill threshold: unobserved
         tracker._manage_tracks()
-        states.append({t.track_id: tracker._report(t).state for t in tracker.tracks})
+        states.append({t.track_id: t.report(tracker.config).state for t in tracker.tracks})
     assert [s[0] for s in states] == ['confirmed'] * 4 + ['lost'] * 2
     assert [s[2] for s in states] == ['lost'] * 6
     assert [s.get(1) for s in states] == ['lost'] * 3 + [None] * 3   # no view: lost, ended
     tracker = build_tracker(rig, {**FAST, 'one_view_confirmed_frames': 0})
     tracks[0].frames_unobserved = 1                   # off: the paper's rule
-    assert tracker._report(tracks[0]).state == 'lost'
+    assert tracks[0].report(tracker.config).state == 'lost'
 
 
 def test_a_coasting_track_is_refound_along_its_line_of_sight_only():
     from mvbayes_ros.core.initialisation import PoseCandidate
-    from mvbayes_ros.core.tracker import _Track
+    from mvbayes_ros.core.one_view import reacquirable_track
     rig, scene = _scene(num_people=1, frames=1)
     tracker = build_tracker(rig, {**FAST, 'reacquire_ray_distance': 0.08})
     pose = scene.frame(0).joints[0]
-    track = _Track(7, torch.zeros((1, 14, 3)), None, mean=pose.copy(),
-                   seen_twice=np.zeros(14, bool), best_view=2)
+    track = _track(7, mean=pose.copy(), seen_twice=np.zeros(14, bool), best_view=2)
     tracker.tracks = [track]
     eye = rig.cameras[2].center
     ray = (pose - eye) / np.linalg.norm(pose - eye, axis=1, keepdims=True)
@@ -251,13 +255,18 @@ def test_a_coasting_track_is_refound_along_its_line_of_sight_only():
     along = 0.6 * ray.mean(0) / np.linalg.norm(ray.mean(0))    # 0.6 m deeper: same ray
     side = np.cross(along, [0.0, 0.0, 1.0])
     side = 0.3 * side / np.linalg.norm(side)
-    assert tracker._coasting_track(candidate(along)) is track
-    assert tracker._coasting_track(candidate(side)) is None     # 0.3 m off the ray
+
+    def refound(shift):
+        return reacquirable_track(candidate(shift), tracker.tracks, tracker.config, rig)
+
+    assert refound(along) is track
+    assert refound(side) is None                                # 0.3 m off the ray
     track.seen_twice[:] = True                                  # two views see it: not coasting
-    assert tracker._coasting_track(candidate(along)) is None
+    assert refound(along) is None
 
 
 def test_a_ghost_on_a_persons_line_of_sight_cannot_claim_their_peaks():
+    from mvbayes_ros.core.scoring import claimed_limbs
     rig, scene = _scene(num_people=1, frames=1, cameras=4)
     frame = scene.frame(0)
     tracker = build_tracker(rig, FAST)
@@ -270,14 +279,16 @@ def test_a_ghost_on_a_persons_line_of_sight_cannot_claim_their_peaks():
     phi, conf = obs.points_limb_scores(mean, with_confidence=True)
     score = obs.all_camera_log_scores(phi)
     assert score[0] > score[1]
-    claimed = tracker._claimed_limbs(obs, mean, conf, score)             # (C, T, L)
+    claimed = claimed_limbs(obs, mean, conf, score, tracker.torch_rig.K[:, 0, 0],
+                            tracker.config.claim_radius, tracker.config.seen_confidence)
     assert claimed[0, 1].all()                 # camera 0: the person's peaks are theirs
     assert not claimed[1:, 1].any()            # elsewhere the ghost projects elsewhere
     assert not claimed[:, 0].any()             # nobody claims the person's own peaks
 
 
 def test_the_floor_gives_depth_when_one_view_sees_a_person():
-    from mvbayes_ros.core.tracker import ANKLES, FLOOR_FRAMES
+    from mvbayes_ros.core.track import ANKLES
+    FLOOR_FRAMES = TrackerConfig().floor_frames
     rig = make_ring_rig(4, height=1.8)
     scene = SyntheticScene(rig, SceneConfig(num_people=1, num_frames=24), seed=3)
     start = FLOOR_FRAMES + 3

@@ -270,3 +270,12 @@ class FrameObservation:
     def project(self, points: torch.Tensor):
         """Project (..., 3) to every camera of the frame -> uv (C, ..., 2), depth (C, ...)."""
         return self.rig.project(points)
+
+
+def chunked(function, samples: torch.Tensor, size: int, dim: int) -> torch.Tensor:
+    """Apply function to consecutive chunks of `size` samples and concatenate along dim.
+
+    One person's samples at a time keep the intermediate tensors of the lookups in the CPU
+    caches; the whole batch at once was measured 2-3x slower per sample at 4 people.
+    """
+    return torch.cat([function(samples[k:k + size]) for k in range(0, len(samples), size)], dim)

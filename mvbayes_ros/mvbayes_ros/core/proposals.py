@@ -20,6 +20,8 @@ track's own limb lengths in refinement settle it).
 import numpy as np
 import torch
 
+from .initialisation import find_peaks
+from .scoring import seen_twice
 from .skeleton import LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
 
 # The skeleton as a tree rooted at the neck: every joint's parent and the limb to it.
@@ -28,6 +30,65 @@ PARENT_LIMB = [-1] * NUM_JOINTS
 for _limb, (_parent, _child) in enumerate(LIMBS):
     if PARENT[_child] < 0 and _child != _parent:
         PARENT[_child], PARENT_LIMB[_child] = _parent, _limb
+
+
+def propose_joints(obs, samples: torch.Tensor, tracks, config, initialiser, rig,
+                   generator: torch.Generator, limb_bounds: np.ndarray = None) -> torch.Tensor:
+    """Give a fraction of every track's samples the detected joints near it.
+
+    samples (T*N, J, 3), consecutive chunks of N per track. Only joints that two views do
+    not see at the filter's position get proposals: a joint the views support needs none,
+    and a rival point can only pull it off. The detections are the full maps' peaks,
+    triangulated per camera pair and clustered as for initialisation (`initialiser`); a
+    point counts the pairs that triangulated it and needs `proposal_min_pairs`. A joint no
+    point proposes may take a point on a peak's line of sight (`ray_proposal_radius`).
+    `limb_bounds` (T, L, 2): the tracks' limb lengths for the parent reach (None: ranges).
+    """
+    cfg = config
+    n, t = cfg.num_samples, len(tracks)
+    chosen_count = int(round(cfg.proposal_fraction * n))
+    if chosen_count == 0:
+        return samples
+    by_track = samples.reshape(t, n, NUM_JOINTS, 3)
+    centres = by_track.mean(1)
+    wanted = ~seen_twice(obs, centres, cfg.seen_confidence).cpu().numpy()   # (T, J)
+    if not wanted.any():
+        return samples
+    present = int(obs.present.sum())
+    min_pairs = min(cfg.proposal_min_pairs, present * (present - 1) // 2)
+    peaks = find_peaks(obs.conf, obs.stride, cfg.peak_threshold)
+    # Only the joint types some track wants: most frames need a few, or none.
+    peaks = peaks[np.isin(peaks[:, 1].astype(int), np.flatnonzero(wanted.any(0)))]
+    points = []
+    for triangulated in initialiser.triangulate(peaks, obs.present):
+        counted = np.hstack([triangulated[:, :3], np.ones((len(triangulated), 1))])
+        clusters = initialiser.cluster(counted)      # weight column: pair count
+        points.append(clusters[clusters[:, 3] >= min_pairs])
+    centres = centres.cpu().numpy()
+    targets, found = assign_points(centres, points, cfg.proposal_radius)
+    found &= wanted
+    if cfg.ray_proposal_radius > 0 and (wanted & ~found).any():
+        peaks = peaks[obs.present[peaks[:, 0].astype(int)]]
+        origins, directions = peak_rays(rig, peaks)
+        # A view's rays serve only the tracks that view sees: where no view sees a joint,
+        # one view's foreign or false peak would outweigh the filter's samples.
+        views = np.stack([tr.seeing_views if tr.seeing_views is not None
+                          else np.zeros(len(rig), bool) for tr in tracks])
+        on_ray, by_ray = assign_rays(centres, peaks[:, 1].astype(int), origins, directions,
+                                     cfg.ray_proposal_radius,
+                                     views[:, peaks[:, 0].astype(int)], limb_bounds)
+        by_ray &= wanted & ~found
+        targets[by_ray] = on_ray[by_ray]
+        found |= by_ray
+    if not found.any():
+        return samples
+    device = samples.device
+    chosen = torch.randperm(n, generator=generator, device=device)[:chosen_count]
+    noise = cfg.joint_std * torch.randn((chosen_count, NUM_JOINTS, 3), generator=generator,
+                                        device=device)
+    proposed = insert_proposals(by_track, torch.as_tensor(targets, device=device),
+                                torch.as_tensor(found, device=device), chosen, noise)
+    return proposed.reshape(t * n, NUM_JOINTS, 3)
 
 
 def assign_points(centres: np.ndarray, points_per_joint, radius: float):

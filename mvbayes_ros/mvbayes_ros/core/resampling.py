@@ -1,5 +1,11 @@
-"""Stochastic universal sampling (SUS), vectorised over many weight vectors at once."""
+"""Importance resampling per camera pair (Eq. 6-8) by stochastic universal sampling (SUS).
+
+SUS is vectorised over many weight vectors at once: every track's every camera pair is one
+row, so the whole frame resamples in one call.
+"""
 import torch
+
+from .observation import chunked, FrameObservation
 
 
 def split_evenly(total: int, parts: int) -> torch.Tensor:
@@ -40,3 +46,29 @@ def stochastic_universal_sampling(log_weights: torch.Tensor, counts: torch.Tenso
     # Clamp into the row (round-off at row boundaries) and convert to per-row indices.
     flat = torch.minimum(torch.maximum(flat, rows * n), rows * n + n - 1)
     return flat - rows * n
+
+
+def resample_per_pair(obs: FrameObservation, samples: torch.Tensor, state, num_tracks: int,
+                      num_samples: int, generator: torch.Generator, resampling: bool = True):
+    """Eq. 6-7 per camera pair and SUS of each pair's share, for all tracks at once.
+
+    samples (T*N, J, 3), state (T*N, H) or None. Each camera pair of the frame gets an equal
+    share of every track's N samples, drawn by that pair's weights (Eq. 6 with v = the pair).
+    Returns the resampled samples and states (hidden states travel with their samples) and
+    the camera pair (group index) of every sample, which refinement scores it with. With
+    `resampling` off the samples keep their order and each pair a fixed share (ablation).
+    """
+    n, t = num_samples, num_tracks
+    groups = len(obs.groups)
+    counts = split_evenly(n, groups)
+    group_of_sample = torch.repeat_interleave(torch.arange(groups), counts)
+    group_of_sample = group_of_sample.repeat(t).to(obs.device)
+    if not resampling:
+        return samples, state, group_of_sample
+    phi = chunked(obs.points_limb_scores, samples, n, 1)        # (C, T*N, L)
+    log_w = obs.group_log_scores(phi).reshape(groups, t, n)     # (G, T, N)
+    log_w = log_w.permute(1, 0, 2).reshape(t * groups, n)
+    index = stochastic_universal_sampling(log_w, counts.repeat(t), generator)
+    offset = torch.repeat_interleave(torch.arange(t, device=obs.device) * n, n)
+    index = index + offset
+    return samples[index], (None if state is None else state[index]), group_of_sample

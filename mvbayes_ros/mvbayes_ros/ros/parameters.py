@@ -110,8 +110,12 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'seen_confidence': (0.0, 1.0),
     'refine_prior_std': (0.0, 10.0),
     'exclusion_radius': (0.0, 2.0),
+    'exclusion_tolerance': (1e-4, 1.0),
+    'exclusion_reach': (0.0, 5.0),
     'limb_length_tolerance': (0.0, 1.0),
     'own_limb_margin': (0.0, 1.0),
+    'own_limb_frames': (1, 100000),
+    'own_limb_outlier': (1e-4, 1.0),
     'track_velocity': (0.0, 2.0),
     'proposal_fraction': (0.0, 1.0),
     'proposal_radius': (0.0, 5.0),
@@ -119,6 +123,9 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'ray_proposal_radius': (0.0, 5.0),
     'claim_radius': (0.0, 2.0),
     'floor_depth_gain': (0.0, 1.0),
+    'floor_frames': (1, 100000),
+    'min_ray_descent': (0.0, 0.99),
+    'max_floor_shift': (1e-4, 5.0),
     'peak_threshold': (0.0, 1.0),
     'epipolar_threshold_px': (0.1, 1000.0),
     'reprojection_threshold_px': (0.1, 1000.0),
@@ -128,6 +135,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'pose_distance_threshold': (0.0, 5.0),
     'reseed_margin': (0.0, 100.0),
     'reacquire_ray_distance': (0.0, 5.0),
+    'max_reacquire_distance': (1e-4, 20.0),
     'trigger_threshold': (-100.0, 100.0),
     'kill_threshold': (-100.0, 100.0),
     'frames_kept': (1, 100000),
@@ -137,6 +145,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'merge_distance': (0.0, 5.0),
     'max_new_tracks': (1, 1000),
     'subtraction_radius_px': (0.0, 1000.0),
+    'max_body_step': (1e-4, 5.0),
 }
 
 # Allowed values of the string TrackerConfig fields.

@@ -1,0 +1,203 @@
+"""Every tunable number of the tracker, documented where it is defined.
+
+The node declares each field as the ROS parameter `tracker.<name>` with its docstring as
+description (`ros.parameters`), and `config/default.yaml` lists them all. A mechanism beyond
+the paper is off at 0 (or False) wherever that makes sense: the paper's filter is one setting
+away.
+"""
+from dataclasses import dataclass, fields
+from typing import Optional, Tuple
+
+from .skeleton import NUM_JOINTS
+
+
+@dataclass
+class TrackerConfig:
+    """Every hyper-parameter of the filter, with the paper's or the authors' default."""
+
+    num_samples: int = 300
+    """3D pose samples per person (paper's timing setting; the authors' script uses 600)."""
+    paf_samples: int = 10
+    """Points sampled along a projected limb for the PAF line integral of Eq. 8."""
+    eps: float = 0.1
+    """The epsilon of Eq. 7 (authors: 0.1); also the floor added to confidences in refinement."""
+    resampling: bool = True
+    """Importance resampling per camera pair (off: each pair keeps a fixed share, ablation)."""
+    refinement: bool = True
+    """Joint refinement by random search (off: ablation)."""
+    refine_samples: int = 50
+    """Gaussian candidates per joint and sample in refinement (paper timing: 50; authors 100)."""
+    joint_std: float = 0.03
+    """Standard deviation in metres of the refinement candidates (authors: 0.03)."""
+    joint_std_wide: float = 0.10
+    """Std in metres of the wide refinement candidates that catch fast limbs (e.g. a swing foot
+    moves 10-15 cm per frame at 25 Hz, beyond the reach of joint_std)."""
+    refine_wide_fraction: float = 0.2
+    """Fraction of the refinement candidates drawn with joint_std_wide (0: the paper's search)."""
+    seen_confidence: float = 0.3
+    """Part confidence at an output joint from which a view counts as seeing it. The body
+    velocity uses the torso joints two views saw; with none, the last velocity holds."""
+    refine_prior_std: float = 0.2
+    """Std in metres of a Gaussian prior on a refinement move (0: none, the paper's search).
+    Where evidence along a line of sight is flat (one view sees a joint), candidates tie and
+    the search random-walks in depth; the prior keeps a joint where prediction put it."""
+    exclusion_radius: float = 0.25
+    """Refinement penalises moving a joint closer than this (m) to the same joint of another
+    track (0: off): in a crowd, joints hop onto a neighbour whose peaks support them."""
+    exclusion_tolerance: float = 0.03
+    """Std in metres of the exclusion penalty inside exclusion_radius."""
+    exclusion_reach: float = 0.5
+    """The exclusion prior looks at another track's joint only within exclusion_radius plus
+    this (m) of a track's own mean joint: its samples cannot get further in one search."""
+    limb_length_tolerance: float = 0.02
+    """Std in metres of a soft penalty on refinement candidates whose limbs leave
+    skeleton.LIMB_LENGTH_RANGE (0: none, the paper's search); keeps weakly seen joints on
+    their body."""
+    own_limb_margin: float = 0.03
+    """Refinement holds each limb of a track within this (m) of the track's own length,
+    learnt from frames in which two views saw both ends (0: the anatomical range only).
+    Where one view sees a joint this fixes its depth along the line of sight."""
+    own_limb_frames: int = 3
+    """Frames with both ends seen by two views before a track trusts its own limb length."""
+    own_limb_outlier: float = 0.1
+    """Once known, a limb length further than this (m) from the track's mean is not learnt:
+    a wrong joint (a neighbour's, a false peak) must not teach a wrong length."""
+    proposal_fraction: float = 0.2
+    """Fraction of every track's samples whose joints are put at the nearest 3D point
+    triangulated from the detections (0: off, the paper's filter): re-finds joints the local
+    search lost. The weights keep them only where the views support them."""
+    proposal_radius: float = 0.5
+    """A triangulated point proposes a joint of the track whose same joint is nearest, if
+    closer than this (m) or a limb's length from its parent joint."""
+    proposal_min_pairs: int = 2
+    """Camera pairs that must triangulate a proposed point (three views give three; capped at
+    the pairs present): one pair's point is too often a chance match along the epipolar line
+    (false peaks, another person's joint), and in a crowd a wrong proposal steals joints."""
+    ray_proposal_radius: float = 0.3
+    """A joint that gets no triangulated proposal takes the nearest point on the line of
+    sight of a same-joint peak in any view whose ray passes closer than this (m) (0: off):
+    in a one-view spell the body otherwise drifts off the one view's peaks."""
+    floor_depth_gain: float = 0.3
+    """Where no two views see a track's torso, move the whole track this fraction of the way
+    along the line of sight of its lower ankle to where that ray meets the track's own floor
+    height (learnt while two views saw its ankles) (0: off). People stand on the floor: in
+    a one-view spell the standing foot's height is the only measure of depth."""
+    floor_frames: int = 5
+    """Frames with both ankles seen by two views before a track trusts its floor height."""
+    min_ray_descent: float = 0.15
+    """Floor depth needs a line of sight descending at least this much (z of the unit ray):
+    along a flatter ray a centimetre of foot height is many centimetres of depth."""
+    max_floor_shift: float = 0.3
+    """Metres the floor moves a track along the line of sight in one frame at most."""
+    claim_radius: float = 0.1
+    """A track's joint counts for its score (the kill test) in a view only where no track
+    that scores higher has its same joint within this (m, at the joint's depth) in that
+    view (0: off). Where rays of different people's parts meet, a 'ghost' pose borrows
+    their peaks in two views and lives on; the people's own tracks claim those peaks."""
+    tracking: bool = True
+    """Off: forget all tracks every frame, i.e. only pose initialisation (ablation)."""
+    peak_threshold: float = 0.3
+    """Minimum confidence of a part-map peak used for initialisation (authors: 0.3)."""
+    epipolar_threshold_px: float = 15.0
+    """Maximum distance in pixels of a peak to the epipolar line of its partner."""
+    reprojection_threshold_px: float = 15.0
+    """Maximum reprojection error in pixels of a triangulated joint in both views."""
+    cluster_distance: float = 0.05
+    """eps_j: distance threshold in metres of the clustering of 3D joints (authors: 0.05)."""
+    cluster_linkage: str = 'ward'
+    """Linkage of the agglomerative clustering: 'ward' (the authors'), 'average', 'complete',
+    'single' or 'centroid' (scipy.cluster.hierarchy.linkage methods)."""
+    paf_threshold: float = 0.5
+    """Minimum PAF support (mean of the two best views' line integrals) to connect a limb."""
+    min_joints: int = 5
+    """Minimum number of joints of a new pose candidate (authors: 5)."""
+    pose_distance_threshold: float = 0.3
+    """A candidate closer than this (mean joint distance, m) to a track is not a new person."""
+    reseed_margin: float = 1.0
+    """A candidate near a track restarts that track (same ID) when it scores this much more."""
+    reacquire_ray_distance: float = 0.08
+    """A candidate near no track restarts (same ID) a track that no two views see when its
+    torso is within this (m) of the line of sight from the view that still sees the track
+    (0: off). Such a track drifts in depth only, and the person coming out of the spell is
+    otherwise a new track."""
+    max_reacquire_distance: float = 1.5
+    """Metres a track drifts in depth at most in a one-view spell and is still re-found."""
+    trigger_threshold: float = 2.0
+    """Minimum track score (log10 of Eq. 7 over the no-support floor) to start a track."""
+    kill_threshold: float = 0.5
+    """Track score below which a frame counts as unobserved."""
+    frames_kept: int = 10
+    """Frames an unobserved track is kept before it ends (authors: 10)."""
+    frames_kept_one_view: int = 20
+    """Frames an unobserved track is kept while one view still sees its body (min_joints
+    joints at seen_confidence in the best view; 0: as frames_kept, the paper's rule). A
+    person seen by one camera cannot score as observed, and a track ended during such a
+    spell comes back under a new ID."""
+    confirm_frames: int = 2
+    """Observed frames after which a track is confirmed."""
+    one_view_confirmed_frames: int = 10
+    """Unobserved frames a confirmed track stays 'confirmed' (not 'lost') while one view
+    still sees its body (min_joints joints at seen_confidence) (0: 'lost' from the first
+    unobserved frame, the paper's rule)."""
+    merge_distance: float = 0.15
+    """Tracks whose mean poses are closer than this (m) are duplicates; the younger ends."""
+    max_new_tracks: int = 10
+    """Upper bound on the tracks started in one frame."""
+    world_bounds: Optional[Tuple[float, float, float, float, float, float]] = None
+    """Optional (xmin, ymin, zmin, xmax, ymax, zmax) volume for triangulated joints, metres."""
+    estimate_weights: str = 'joint'
+    """Output pose weights: 'joint' (per joint, confidences in all views, as the authors' code)
+    or 'pose' (Eq. 6 over all cameras, as the paper's text)."""
+    subtraction_radius_px: float = 12.0
+    """Radius of the analytic confidence subtraction (used when no network is loaded)."""
+    track_velocity: float = 0.2
+    """Gain of the track's body velocity (its torso's, from the last two output poses) added
+    to every sample's forecast (0: none). It carries the joints no view sees along with a
+    walking person, on top of the GRU's own forecast; a track's velocity is far less noisy
+    than one from refined samples."""
+    max_body_step: float = 0.2
+    """Metres a torso joint moves at most in one frame (5 m/s at 25 Hz): a longer step (a
+    re-found joint, a re-seeded track) does not count for the body velocity."""
+
+    def __post_init__(self):
+        for name in ('num_samples', 'paf_samples', 'refine_samples', 'min_joints',
+                     'frames_kept', 'max_new_tracks', 'proposal_min_pairs', 'own_limb_frames',
+                     'floor_frames'):
+            if getattr(self, name) < 1:
+                raise ValueError(f'TrackerConfig.{name} must be >= 1')
+        for name in ('eps', 'joint_std', 'cluster_distance', 'epipolar_threshold_px',
+                     'reprojection_threshold_px', 'exclusion_tolerance', 'max_body_step',
+                     'max_reacquire_distance', 'max_floor_shift', 'own_limb_outlier'):
+            if not getattr(self, name) > 0:
+                raise ValueError(f'TrackerConfig.{name} must be > 0')
+        for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
+                     'track_velocity', 'proposal_radius', 'frames_kept_one_view',
+                     'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius',
+                     'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
+            if getattr(self, name) < 0:
+                raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
+        if self.exclusion_reach < 0:
+            raise ValueError('TrackerConfig.exclusion_reach must be >= 0')
+        if not 0.0 <= self.min_ray_descent < 1.0:
+            raise ValueError('TrackerConfig.min_ray_descent must be in [0, 1)')
+        if not 0.0 <= self.proposal_fraction <= 1.0:
+            raise ValueError('TrackerConfig.proposal_fraction must be in [0, 1]')
+        if self.cluster_linkage not in ('ward', 'average', 'complete', 'single', 'centroid'):
+            raise ValueError(f'TrackerConfig.cluster_linkage: unknown {self.cluster_linkage!r}')
+        if self.estimate_weights not in ('joint', 'pose'):
+            raise ValueError("TrackerConfig.estimate_weights must be 'joint' or 'pose'")
+        if self.min_joints > NUM_JOINTS:
+            raise ValueError(f'TrackerConfig.min_joints must be <= {NUM_JOINTS}')
+
+    @classmethod
+    def field_docs(cls):
+        """Name -> (default, one-line description), parsed from the field docstrings."""
+        import ast
+        import inspect
+        tree = ast.parse(inspect.getsource(cls))
+        docs = {}
+        body = tree.body[0].body
+        for node, nxt in zip(body, body[1:]):
+            if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr):
+                docs[node.target.id] = nxt.value.value
+        return {f.name: (f.default, docs.get(f.name, '')) for f in fields(cls)}
