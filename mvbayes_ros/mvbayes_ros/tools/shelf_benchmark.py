@@ -43,6 +43,10 @@ recorder receiving the tracker's answer; in-process, the tracker's step time.
 in-process every name goes to `build_tracker` (TrackerConfig fields and its model choices such
 as motion_model:=zero_velocity).
 
+`--check` exits with status 3 when the mean over the runs misses the dataset's goal
+(`tools.benchmark_goals`: Shelf A1 >= 99.0 and A3 >= 96.5, synthetic Campus aAvg >= 90.0;
+`--goal NAME=VALUE` sets others, e.g. for a DIR).
+
 `--ablations` runs the configurations of the paper's Table 3 (only initialisation, without
 resampling, without refinement, zero-velocity and Gaussian prediction, prediction without
 dropout) and analytic against learned subtraction, each with `--runs` seeds, and prints one
@@ -600,6 +604,11 @@ def build_parser():
     parser.add_argument('--smooth-sigma', type=float, default=0.0, metavar='FRAMES',
                         help='score after temporal Gaussian smoothing of the tracks (the '
                         "paper's evaluation; 0: raw tracks, the default)")
+    parser.add_argument('--check', action='store_true',
+                        help='exit with status 3 when the mean over the runs misses the '
+                             "dataset's goal (tools.benchmark_goals; with --goal: those)")
+    parser.add_argument('--goal', action='append', default=[], metavar='NAME=VALUE',
+                        help='with --check: minimum of a figure (A1, aAvg, gAvg, mota, ...)')
     parser.add_argument('--ablations', action='store_true',
                         help="Shelf: the paper's Table 3 ablations (plus --param) in one table")
     parser.add_argument('--last-frame', type=int, default=None,
@@ -726,7 +735,25 @@ def main(argv=None) -> int:
         make_figure(Path(args.figure), dataset, read_tracks(first_run.tracks_path))
         print(f'figure: {args.figure}')
     print(f'tracks: {first_run.tracks_path}')
+    if args.check:
+        return check_goal(args, results, mode, params, dataset)
     return 0
+
+
+def check_goal(args, results, mode, params, dataset) -> int:
+    """Print whether the runs meet the goal; return 0, or GOAL_MISSED (or 2: no goal)."""
+    from .benchmark_goals import check, GOAL_MISSED, GOALS, parse_goals
+    try:
+        goals = parse_goals(args.goal) or GOALS.get(dataset.name)
+        if not goals:
+            raise ValueError(f'no goal for the dataset {dataset.name!r}: give --goal NAME=VALUE')
+        met, lines = check(summary_dict(results, mode, params, dataset), goals)
+    except ValueError as err:
+        print(f'shelf_benchmark: error: {err}', file=sys.stderr)
+        return 2
+    print(f'goal (mean over {len(results)} run(s)): {"met" if met else "NOT met"}')
+    print('\n'.join(lines))
+    return 0 if met else GOAL_MISSED
 
 
 if __name__ == '__main__':

@@ -12,10 +12,11 @@ per 1000 person-frames.
 
     tracking_benchmark [--frames 300] [--people 6] [--cameras 4] [--seed 0] [--scenes 5]
                        [--max-joint-std 0.1] [--include-lost] [--json PATH]
-                       [--write-dataset DIR] [--param key=value]
+                       [--write-dataset DIR] [--param key=value] [--check]
 
 The goal is checked on the mean over `--scenes` scenes (seeds seed, seed + 1, ...): one
-scene's MOTA swings by +-0.2 with who walks where.
+scene's MOTA swings by +-0.2 with who walks where. With `--check` a missed goal is exit
+status 3.
 """
 import argparse
 import json
@@ -175,6 +176,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                         help="also score tracks in state 'lost'")
     parser.add_argument('--no-baseline', action='store_true',
                         help='skip the initialisation-only run')
+    parser.add_argument('--check', action='store_true',
+                        help='exit with status 3 when the goal is not met')
     parser.add_argument('--json', metavar='PATH', help='write every report as JSON')
     parser.add_argument('--write-dataset', metavar='DIR',
                         help='also write the scenes in the Shelf detection layout')
@@ -207,6 +210,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             json.dump({'scenes': {str(s): scenes[s] for s in seeds}, 'summary': summary,
                        'params': params}, out, indent=1)
         print(f'wrote {args.json}')
+    if args.check and not meets:
+        from .benchmark_goals import GOAL_MISSED
+        return GOAL_MISSED
     return 0
 
 
