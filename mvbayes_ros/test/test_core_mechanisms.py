@@ -285,11 +285,13 @@ def test_the_tracked_people_are_subtracted_before_initialisation():
 
 
 def test_a_drifted_track_is_reseeded_and_keeps_its_id():
-    rig, scene = _scene(frames=3)
-    # Nothing but re-seeding brings the track back: no search, no proposals.
-    tracker = build_tracker(rig, {**FAST, 'refinement': False, 'proposal_fraction': 0.0})
+    rig, scene = _scene(frames=3, seed=1)                           # stands still
+    # Nothing but re-seeding brings the track back: no search, no proposals, and the track
+    # stays near the person (within pose_distance_threshold), so it is not re-acquired.
+    tracker = build_tracker(rig, {**FAST, 'refinement': False, 'proposal_fraction': 0.0,
+                                  'reacquire_ray_distance': 0.0})
     tracker.step(scene.frame(0).fields)
-    tracker.tracks[0].samples += torch.tensor([0.2, 0.0, 0.0])      # the filter drifted off
+    tracker.tracks[0].samples += torch.tensor([0.0, 0.0, 0.2])      # the filter drifted up
     for t in (1, 2):
         estimates = tracker.step(scene.frame(t).fields)
     assert [e.track_id for e in estimates] == [0]
