@@ -74,10 +74,10 @@ def test_accuracy_guard(tmp_path, scenario):
 #   refinement dropped              94.74      57.44       -0.356        0.869        0
 #   no re-seeding, no merge           =          =            =            =          =
 #
-# Shelf A1 is 100.00 in every row but refinement dropped (99.34). Re-seeding and merging have no event in these short runs;
-# the focused tests (test_core_mechanisms.py) guard them. The bounds are tight on purpose:
-# the runs are deterministic, and a change of the filter that moves a figure must re-measure
-# this table and say so.
+# Shelf A1 is 100.00 in every row but refinement dropped (99.34). Re-seeding and merging
+# have no event in these short runs; the focused tests (test_core_mechanisms.py) guard them.
+# The bounds are tight on purpose: the runs are deterministic, and a change of the filter
+# that moves a figure must re-measure this table and say so.
 BOUNDS = {
     'shelf': {'A1': (99.0, 100.0), 'A3': (97.0, 100.0), 'track_ids': (2, 3)},
     'campus': {'aAvg': (96.3, 100.0), 'mota': (0.848, 1.0), 'track_ids': (3, 3)},
