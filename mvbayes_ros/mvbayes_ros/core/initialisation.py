@@ -15,6 +15,7 @@ import torch
 import torch.nn.functional as F
 
 from .cameras import CameraRig
+from .caps import strongest_per_group, strongest_rows
 from .generation import complete_with_template
 from .observation import FrameObservation
 from .skeleton import LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
@@ -30,31 +31,37 @@ class PoseCandidate:
     score: float          # log10 of Eq. 7 over all cameras, above the no-support floor
 
 
-def find_peaks(conf: torch.Tensor, stride: torch.Tensor, threshold: float) -> np.ndarray:
+def find_peaks(conf: torch.Tensor, stride: torch.Tensor, threshold: float,
+               max_per_map: int = 0) -> np.ndarray:
     """Local maxima above threshold of (C, J, H, W) maps -> rows [camera, joint, u, v, score].
 
     A 3x3 non-maximum suppression on the field grid, refined to sub-cell precision with the
-    confidence-weighted centroid of the 3x3 neighbourhood; u, v in image pixels.
+    confidence-weighted centroid of the 3x3 neighbourhood; u, v in image pixels. At most
+    `max_per_map` peaks per camera and joint (the strongest; 0: all): a saturated or noisy
+    map is all peaks, and everything downstream grows with their number.
     """
-    # Threshold first: only the few cells above it need the 3x3 maximum test.
-    cam, joint, row, col = torch.nonzero(conf > threshold, as_tuple=True)
+    # The 3x3 maximum over the whole maps costs one map's memory whatever the input, where
+    # gathering the neighbourhood of every cell above threshold costs nine times that count.
+    c, j, h, w = conf.shape
+    local_max = F.max_pool2d(conf.reshape(c * j, 1, h, w), 3, stride=1, padding=1)
+    is_peak = (conf > threshold) & (conf >= local_max.reshape(c, j, h, w))
+    cam, joint, row, col = torch.nonzero(is_peak, as_tuple=True)
     if len(cam) == 0:
         return np.zeros((0, 5))
+    score = conf[cam, joint, row, col]
+    keep = strongest_per_group(cam * j + joint, score, max_per_map)
+    cam, joint, row, col, score = cam[keep], joint[keep], row[keep], col[keep], score[keep]
     padded = F.pad(conf, (1, 1, 1, 1))
     offsets = torch.tensor([-1, 0, 1], device=conf.device)
     rows = row[:, None, None] + 1 + offsets[None, :, None]
     cols = col[:, None, None] + 1 + offsets[None, None, :]
     patch = padded[cam[:, None, None], joint[:, None, None], rows, cols]  # (P, 3, 3)
-    is_peak = patch[:, 1, 1] >= patch.amax((1, 2))
-    cam, joint, row, col, patch = cam[is_peak], joint[is_peak], row[is_peak], col[is_peak], \
-        patch[is_peak]
     total = patch.sum((1, 2)).clamp(min=1e-9)
     d_row = (patch.sum(2) * offsets).sum(1) / total
     d_col = (patch.sum(1) * offsets).sum(1) / total
     s = stride[cam]
     u = (col.float() + d_col) * s
     v = (row.float() + d_row) * s
-    score = conf[cam, joint, row, col]
     return torch.stack([cam.float(), joint.float(), u, v, score], 1).cpu().numpy()
 
 
@@ -74,7 +81,8 @@ class PoseInitialiser:
         `peak_filter(peaks) -> peaks` removes peaks of tracked people when the subtraction
         works on peaks rather than maps.
         """
-        peaks = find_peaks(conf, obs.stride, self.config.peak_threshold)
+        peaks = find_peaks(conf, obs.stride, self.config.peak_threshold,
+                           self.config.max_peaks_per_map)
         if peak_filter is not None:
             peaks = peak_filter(peaks)
         points = self.triangulate(peaks, obs.present)
@@ -83,7 +91,10 @@ class PoseInitialiser:
         return self.score(obs, people)
 
     def triangulate(self, peaks: np.ndarray, present: np.ndarray):
-        """Per joint, the (M, 4) triangulated points [x, y, z, weight] of all camera pairs."""
+        """Per joint, the (M, 4) triangulated points [x, y, z, weight] of all camera pairs.
+
+        At most max_points_per_joint points per joint (the heaviest): clustering is quadratic.
+        """
         cfg = self.config
         per_joint = [[] for _ in range(NUM_JOINTS)]
         if len(peaks) == 0:
@@ -119,10 +130,14 @@ class PoseInitialiser:
             for jt in np.unique(joint[ok]):
                 sel = ok & (joint == jt)
                 per_joint[jt].append(np.hstack([xyz[sel], weight[sel, None]]))
-        return [np.vstack(p) if p else np.zeros((0, 4)) for p in per_joint]
+        points = [np.vstack(p) if p else np.zeros((0, 4)) for p in per_joint]
+        return [p[strongest_rows(p[:, 3], cfg.max_points_per_joint)] for p in points]
 
     def cluster(self, points: np.ndarray) -> np.ndarray:
-        """Merge redundant 3D points (Ward clustering, threshold eps_j) -> (K, 4) means."""
+        """Merge redundant 3D points (Ward clustering, threshold eps_j) -> (K, 4) means.
+
+        At most max_clusters_per_joint clusters (the heaviest): limb assembly is quadratic.
+        """
         if len(points) <= 1:
             return points
         labels = fcluster(linkage(points[:, :3], method=self.config.cluster_linkage),
@@ -133,7 +148,8 @@ class PoseInitialiser:
         starts = np.flatnonzero(np.r_[True, labels[1:] != labels[:-1]])
         weight_sum = np.add.reduceat(pts[:, 3], starts)
         centre = np.add.reduceat(pts[:, :3] * pts[:, 3:], starts) / weight_sum[:, None]
-        return np.hstack([centre, weight_sum[:, None]])
+        kept = strongest_rows(weight_sum, self.config.max_clusters_per_joint)
+        return np.hstack([centre, weight_sum[:, None]])[kept]
 
     def assemble(self, obs: FrameObservation, joints):
         """Greedy PAF-based limb assembly -> list of (J,) arrays of point indices (-1 = none)."""

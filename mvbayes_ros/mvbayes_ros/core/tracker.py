@@ -17,6 +17,7 @@ import torch
 
 from .body_prior import exclusion_log_prior, LimbLengthPrior, OwnLimbLengths
 from .cameras import CameraRig
+from .field_checks import reject_implausible
 from .fields import FrameFields
 from .initialisation import find_peaks, PoseInitialiser
 from .observation import FrameObservation, TorchRig
@@ -166,6 +167,26 @@ class TrackerConfig:
     to every sample's forecast (0: none). It carries the joints no view sees along with a
     walking person, on top of the GRU's own forecast; a track's velocity is far less noisy
     than one from refined samples."""
+    max_peaks_per_map: int = 32
+    """Most part-map peaks kept per camera and joint, the strongest (0: all). Bounds the work
+    per frame whatever the input: a saturated or noisy map is all peaks."""
+    max_points_per_joint: int = 512
+    """Most triangulated 3D points per joint kept for clustering, the heaviest (0: all)."""
+    max_clusters_per_joint: int = 64
+    """Most clustered 3D joints per joint type kept for limb assembly, the heaviest (0: all);
+    with it the pose candidates of a frame are bounded too."""
+    max_tracks: int = 50
+    """Most live tracks: no new track starts beyond this (re-seeding a track still works)."""
+    field_checks: bool = True
+    """Treat a camera as absent for a frame whose confidence maps no person makes: flat, or
+    too many peaks or cells above peak_threshold (core.field_checks; off: no check). The
+    reasons are in Tracker.rejected_cameras after each step."""
+    field_max_active_fraction: float = 0.2
+    """Largest share of a camera's map cells above peak_threshold (real Shelf maps: at most
+    0.013; noise 0.7, saturated 1); above it the camera is rejected for the frame."""
+    field_max_peaks_per_map: float = 24.0
+    """Largest mean number of peaks per joint map of a camera (real Shelf maps: at most 3.3;
+    noise: hundreds); above it the camera is rejected for the frame (0: no check)."""
 
     def __post_init__(self):
         for name in ('num_samples', 'paf_samples', 'refine_samples', 'min_joints',
@@ -190,6 +211,14 @@ class TrackerConfig:
             raise ValueError("TrackerConfig.estimate_weights must be 'joint' or 'pose'")
         if self.min_joints > NUM_JOINTS:
             raise ValueError(f'TrackerConfig.min_joints must be <= {NUM_JOINTS}')
+        for name in ('max_peaks_per_map', 'max_points_per_joint', 'max_clusters_per_joint',
+                     'field_max_peaks_per_map'):
+            if getattr(self, name) < 0:
+                raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: no cap)')
+        if self.max_tracks < 1:
+            raise ValueError('TrackerConfig.max_tracks must be >= 1')
+        if not 0.0 < self.field_max_active_fraction <= 1.0:
+            raise ValueError('TrackerConfig.field_max_active_fraction must be in (0, 1]')
 
     @classmethod
     def field_docs(cls):
@@ -263,6 +292,7 @@ class Tracker:
         self.reseed(seed)
         self.tracks: List[_Track] = []
         self.ended_track_ids: List[int] = []
+        self.rejected_cameras = {}   # camera index -> (reason, message), last step
         self.last_stage_ms = {}
         self.frame_count = 0
         self._next_id = 0
@@ -291,6 +321,7 @@ class Tracker:
         self.ended_track_ids = []
         if not cfg.tracking:
             self.reset()
+        frame, self.rejected_cameras = reject_implausible(frame, cfg)
         obs = FrameObservation(frame, self.torch_rig, self.device, cfg.paf_samples, cfg.eps)
         timer.lap('observe')
         if self.tracks and frame.present.any():
@@ -521,7 +552,7 @@ class Tracker:
             return samples
         present = int(obs.present.sum())
         min_pairs = min(cfg.proposal_min_pairs, present * (present - 1) // 2)
-        peaks = find_peaks(obs.conf, obs.stride, cfg.peak_threshold)
+        peaks = find_peaks(obs.conf, obs.stride, cfg.peak_threshold, cfg.max_peaks_per_map)
         # Only the joint types some track wants: most frames need a few, or none.
         peaks = peaks[np.isin(peaks[:, 1].astype(int), np.flatnonzero(wanted.any(0)))]
         points = []
@@ -715,6 +746,8 @@ class Tracker:
             for candidate in candidates:
                 near = self._nearest_track(candidate)
                 if near is None:
+                    if len(self.tracks) >= cfg.max_tracks:
+                        continue
                     track = self._start_track(obs, candidate,
                                               reuse=self._coasting_track(candidate))
                     break
