@@ -87,3 +87,12 @@ mvbayes_tracker:
       estimate_weights: joint
       track_velocity: 0.2
       subtraction_radius_px: 12.0
+      # Bounded work per frame whatever the input (issue 19); 0: no cap.
+      max_peaks_per_map: 32
+      max_points_per_joint: 512
+      max_clusters_per_joint: 64
+      max_tracks: 50
+      # Cameras whose maps no person makes (flat, noise-like, saturated) are ignored per frame.
+      field_checks: true
+      field_max_active_fraction: 0.2
+      field_max_peaks_per_map: 24.0

@@ -6,25 +6,30 @@ the field size (issue 19: 1.45 GB for one saturated camera, a 1.3 TB request for
 every camera). With one, every per-frame array is bounded by the configuration. The kept
 rows stay in their original order, so that results are unchanged where no cap binds.
 """
+import math
+
 import numpy as np
 import torch
 
 
-def strongest_per_group(group: torch.Tensor, score: torch.Tensor, k: int) -> torch.Tensor:
-    """Mask (P,) of the rows among the k highest-scoring of their group (ties: first rows).
+def strongest_cells(mask: torch.Tensor, score: torch.Tensor, k: int):
+    """(camera, joint, row, col) of the masked cells of (C, J, H, W), at most k per map.
 
-    group (P,) int64 group ids, score (P,) float. k <= 0 keeps every row.
+    The k highest-scoring masked cells of every (camera, joint) map (ties: any), in the
+    order torch.nonzero gives (map, then row-major); k <= 0 keeps every masked cell. One
+    top-k over the maps: its cost does not depend on how many cells are masked.
     """
-    if k <= 0 or len(group) <= k:
-        return torch.ones(len(group), dtype=torch.bool, device=group.device)
-    by_score = torch.argsort(score, descending=True, stable=True)
-    order = by_score[torch.argsort(group[by_score], stable=True)]   # by group, then score
-    sorted_group = group[order]
-    first = torch.searchsorted(sorted_group, sorted_group, right=False)
-    rank = torch.arange(len(order), device=group.device) - first
-    keep = torch.zeros(len(group), dtype=torch.bool, device=group.device)
-    keep[order[rank < k]] = True
-    return keep
+    c, j, h, w = mask.shape
+    if k <= 0 or k >= h * w:
+        return torch.nonzero(mask, as_tuple=True)
+    masked = torch.where(mask, score, torch.full((), -math.inf, dtype=score.dtype,
+                                                 device=score.device)).reshape(c * j, h * w)
+    values, cells = masked.topk(k, dim=1, sorted=False)           # (C*J, k)
+    cells, order = cells.sort(dim=1)
+    kept = torch.gather(values, 1, order) > -math.inf
+    plane = torch.arange(c * j, device=mask.device)[:, None].expand(-1, k)[kept]
+    cells = cells[kept]
+    return plane // j, plane % j, cells // w, cells % w
 
 
 def strongest_rows(weight: np.ndarray, k: int) -> np.ndarray:

@@ -15,7 +15,7 @@ import torch
 import torch.nn.functional as F
 
 from .cameras import CameraRig
-from .caps import strongest_per_group, strongest_rows
+from .caps import strongest_cells, strongest_rows
 from .generation import complete_with_template
 from .observation import FrameObservation
 from .skeleton import LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
@@ -45,12 +45,10 @@ def find_peaks(conf: torch.Tensor, stride: torch.Tensor, threshold: float,
     c, j, h, w = conf.shape
     local_max = F.max_pool2d(conf.reshape(c * j, 1, h, w), 3, stride=1, padding=1)
     is_peak = (conf > threshold) & (conf >= local_max.reshape(c, j, h, w))
-    cam, joint, row, col = torch.nonzero(is_peak, as_tuple=True)
+    cam, joint, row, col = strongest_cells(is_peak, conf, max_per_map)
     if len(cam) == 0:
         return np.zeros((0, 5))
     score = conf[cam, joint, row, col]
-    keep = strongest_per_group(cam * j + joint, score, max_per_map)
-    cam, joint, row, col, score = cam[keep], joint[keep], row[keep], col[keep], score[keep]
     padded = F.pad(conf, (1, 1, 1, 1))
     offsets = torch.tensor([-1, 0, 1], device=conf.device)
     rows = row[:, None, None] + 1 + offsets[None, :, None]

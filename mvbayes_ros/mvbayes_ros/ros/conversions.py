@@ -12,6 +12,7 @@ from mvbayes_msgs.msg import PartFields as PartFieldsMsg
 from mvbayes_msgs.msg import TrackedSkeleton, TrackedSkeletonArray
 import numpy as np
 
+from ..core.field_checks import field_geometry_problem
 from ..core.fields import decode_uint8, encode_uint8, PartFields
 from ..core.skeleton import JOINT_NAMES, LIMB_NAMES, NUM_JOINTS
 
@@ -19,6 +20,10 @@ _TOKEN = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
 # Largest field plane we accept (cells); guards against absurd height/width fields before the
 # byte counts are multiplied out.
 MAX_FIELD_CELLS = 4096 * 4096
+# Float32 fields a network writes may overshoot [0, 1] (confidences) or unit length (PAFs) a
+# little, and are clipped or used as they are; far outside, the encoder is broken.
+CONFIDENCE_RANGE = (-1.0, 2.0)
+PAF_RANGE = (-2.0, 2.0)
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 FLOAT32_MIN = -FLOAT32_MAX
 
@@ -76,6 +81,13 @@ def _decode(payload, encoding: int, count: int, what: str, signed: bool) -> np.n
         f'ENCODING_UINT8=1)')
 
 
+def _check_range(values: np.ndarray, bounds, what: str):
+    low, high = bounds
+    if values.size and (values.min() < low or values.max() > high):
+        raise InvalidMessage('out_of_range', f'{what} hold values in {values.min():g} .. '
+                             f'{values.max():g}, outside [{low:g}, {high:g}]')
+
+
 def _limb_sources(limb_names: Sequence[str]):
     """Per model limb: (index in the message, sign); a reversed 'b-a' limb flips the PAF."""
     index = {name: i for i, name in enumerate(limb_names)}
@@ -93,20 +105,28 @@ def _limb_sources(limb_names: Sequence[str]):
     return sources
 
 
-def part_fields_from_msg(msg) -> PartFields:
+def part_fields_from_msg(msg, image_size=None) -> PartFields:
     """Decode and validate a mvbayes_msgs/PartFields into core PartFields (model order).
 
     Joints and limbs are matched by name, so any order or a superset is accepted; a limb named
-    in reverse ('b-a') has its PAF negated. Raises ValueError with a clear message on any
-    inconsistency: sizes, names, encoding, NaN/inf.
+    in reverse ('b-a') has its PAF negated. `image_size`: the calibrated (width, height) of
+    the camera; given, the field's geometry must fit it whether or not the message states its
+    image size (core.field_checks.field_geometry_problem), checked before anything is
+    allocated. Raises InvalidMessage (a ValueError with a `reason` for counting) on any
+    inconsistency: geometry, sizes, names, encoding, NaN/inf, values out of range.
     """
+    stated = (msg.image_width, msg.image_height)
+    if image_size is not None:
+        problem = field_geometry_problem(msg.height, msg.width, msg.stride, image_size, stated)
+        if problem is not None:
+            raise InvalidMessage(*problem)
     stride = float(msg.stride)
     if not (math.isfinite(stride) and stride > 0):
         raise InvalidMessage('bad_stride', f'stride must be finite and > 0, got {msg.stride}')
     height, width = int(msg.height), int(msg.width)
     if height <= 0 or width <= 0 or height * width > MAX_FIELD_CELLS:
         raise InvalidMessage('wrong_size', f'field size {height} x {width} is empty or too large')
-    if msg.image_width > 0 and msg.image_height > 0:
+    if image_size is None and msg.image_width > 0 and msg.image_height > 0:
         # Field size is ceil(image / stride); allow one cell of rounding either way.
         for name, cells, pixels in (('height', height, msg.image_height),
                                     ('width', width, msg.image_width)):
@@ -129,6 +149,8 @@ def part_fields_from_msg(msg) -> PartFields:
     pafs = _decode(msg.pafs, msg.encoding, len(limb_names) * 2 * cells, 'PAFs',
                    signed=True).reshape(len(limb_names), 2, height, width)
     conf = conf[[joint_names.index(j) for j in JOINT_NAMES]]
+    _check_range(conf, CONFIDENCE_RANGE, 'confidence maps')
+    _check_range(pafs, PAF_RANGE, 'PAFs')
     paf_index = [i for i, _ in limb_sources]
     paf_sign = np.array([s for _, s in limb_sources], np.float32)[:, None, None, None]
     paf = pafs[paf_index] * paf_sign

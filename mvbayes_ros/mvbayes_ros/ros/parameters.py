@@ -137,6 +137,12 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'merge_distance': (0.0, 5.0),
     'max_new_tracks': (1, 1000),
     'subtraction_radius_px': (0.0, 1000.0),
+    'max_peaks_per_map': (0, 10000),
+    'max_points_per_joint': (0, 100000),
+    'max_clusters_per_joint': (0, 10000),
+    'max_tracks': (1, 1000),
+    'field_max_active_fraction': (0.001, 1.0),
+    'field_max_peaks_per_map': (0.0, 100000.0),
 }
 
 # Allowed values of the string TrackerConfig fields.

@@ -159,18 +159,11 @@ class TrackerNode(Node):
     def _on_part_fields(self, camera: str, msg):
         now = time.monotonic()
         self.diagnostics.record_input(camera, now)
-        try:
-            fields = part_fields_from_msg(msg)
+        index = self.camera_names.index(camera)
+        try:  # geometry checked against the calibration, stated image size or not
+            fields = part_fields_from_msg(msg, tuple(self.rig.image_sizes[index]))
         except InvalidMessage as err:
             self._reject(camera, err.reason, f'camera {camera}: part fields rejected: {err}', now)
-            return
-        index = self.camera_names.index(camera)
-        expected = tuple(int(v) for v in self.rig.image_sizes[index])
-        given = (int(msg.image_width), int(msg.image_height))
-        if all(given) and given != expected:
-            self._reject(camera, 'image_size_mismatch',
-                         f'camera {camera}: part fields of a {given[0]}x{given[1]} image, but '
-                         f'the calibration is {expected[0]}x{expected[1]}; rejected', now)
             return
         self._check_clock_offset(camera, msg, now)
         groups = self.sync.add(camera, stamp_to_ns(msg.header.stamp),
@@ -254,6 +247,10 @@ class TrackerNode(Node):
                                f'tracker failed on frame {group.stamp:.3f}: {err!r}',
                                time.monotonic())
             return
+        for index, (reason, detail) in self.tracker.rejected_cameras.items():
+            camera = self.camera_names[index]
+            self._reject(camera, reason, f'camera {camera}: part fields ignored for frame '
+                         f'{group.stamp:.3f}: {detail}', time.monotonic())
         header = Header(stamp=stamp, frame_id=self.world_frame)
         message = skeleton_array_msg(estimates, header, self.confidence_threshold)
         self.skeleton_pub.publish(message)

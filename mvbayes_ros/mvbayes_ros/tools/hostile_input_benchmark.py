@@ -84,7 +84,7 @@ def run_variant(variant: str, frames: int, warmup: int, params: dict) -> dict:
     return {'variant': variant, 'slowest_ms': 1000.0 * slowest, 'rss_before_mb': before,
             'rss_peak_mb': _rss_mb(), 'tracks': len(estimates),
             'confirmed': sum(e.state == 'confirmed' for e in estimates),
-            'rejected': {str(k): v for k, v in rejected.items()}}
+            'rejected': {str(k): v[0] for k, v in rejected.items()}}
 
 
 def _parse_param(text: str):
