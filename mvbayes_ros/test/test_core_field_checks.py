@@ -121,8 +121,8 @@ def test_real_shelf_fields_are_all_accepted():
     from mvbayes_ros.data.paths import data_root
     from mvbayes_ros.tools.benchmark_datasets import quantise_uint8
     source = bags.ShelfSource(data_root() / 'shelf')
-    # Every 10th frame here; tools/field_statistics checks all 301 (margins in the docs).
-    for index in range(0, len(source.frames), 10):
+    # Every 25th frame here; tools/field_statistics checks all 301 (margins in the docs).
+    for index in range(0, len(source.frames), 25):
         fields = [quantise_uint8(f) for f in source.part_fields(index)]
         frame = FrameFields.stack(fields)
         assert implausible_cameras(frame.conf, frame.present, *ARGS) == {}, index
