@@ -41,7 +41,7 @@ mvbayes_tracker:
     subtractor: analytic
     subtraction_model_path: ''
     device: cpu
-    num_threads: 0
+    num_threads: 1
     seed: 0
     tracker:
       num_samples: 300

@@ -31,7 +31,10 @@ MODEL_PARAMETERS = {
                                "samples) or 'learned' (the subtraction network)"),
     'subtraction_model_path': ('', 'subtraction-network weights file; empty: the shipped weights'),
     'device': ('cpu', "torch device, e.g. 'cpu' or 'cuda:0'"),
-    'num_threads': (0, "torch intra-op threads; 0 keeps torch's default"),
+    'num_threads': (1, "torch intra-op threads (also the 2D network's in input_mode images); "
+                       "0 keeps torch's default of one per core, which a busy machine "
+                       'oversubscribes (on two loaded cores 5-12x slower than 1, '
+                       'docs/bounded_input.md)'),
     'seed': (0, 'random seed; the same seed and input give the same tracks'),
 }
 

@@ -33,7 +33,7 @@ def strongest_cells(mask: torch.Tensor, score: torch.Tensor, k: int):
 
 
 def strongest_rows(weight: np.ndarray, k: int) -> np.ndarray:
-    """Indices (ascending) of the k largest weights (all rows when k <= 0 or fewer rows)."""
+    """Return the indices (ascending) of the k largest weights (all when k <= 0 or fewer)."""
     if k <= 0 or len(weight) <= k:
         return np.arange(len(weight))
     return np.sort(np.argsort(-weight, kind='stable')[:k])

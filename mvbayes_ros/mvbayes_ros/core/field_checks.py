@@ -9,10 +9,10 @@ Plausibility (`implausible_cameras`): confidence maps of people are mostly empty
 small blobs per joint. A stuck encoder (every byte 255), a flat map (constant 0.5) or noise
 (random bytes) has structure no person makes: no spatial variation, or far too many cells
 above the peak threshold, or far too many local maxima. Such a camera's frame is treated as
-absent, with a reason the node counts in its diagnostics. Thresholds, measured on the 301
-bundled Shelf frames x 5 cameras (tools/field_statistics): the largest share of cells above
-0.3 is 0.0126 and the largest mean peak count per joint map 3.3; saturated, flat and noisy maps
-give 0.7 .. 1.0 and hundreds.
+absent, with a reason the node counts in its diagnostics. Measured with tools/field_statistics
+on the 301 bundled Shelf frames x 5 cameras: the largest share of cells above 0.3 is 0.0017
+and the largest mean peak count per joint map 4.7 (synthetic studio and Campus: 0.0098 and
+5.7 at most); uniform noise gives 0.7 and ~1400, saturated maps 1.0 (docs/bounded_input.md).
 """
 import math
 from typing import Dict, Optional, Tuple
@@ -86,8 +86,11 @@ def field_geometry_problem(height, width, stride, image_size: Tuple[int, int],
 
 
 def map_statistics(conf: torch.Tensor, threshold: float):
-    """Per camera of (C, J, H, W) maps: (share of cells above threshold, mean local maxima
-    above threshold per joint map, value range max - min, maximum), each (C,)."""
+    """Return per camera of (C, J, H, W) maps four (C,) statistics.
+
+    The share of cells above threshold, the mean number of local maxima above threshold per
+    joint map, the value range (max - min) and the maximum.
+    """
     c, j, h, w = conf.shape
     above = conf > threshold
     local_max = F.max_pool2d(conf.reshape(c * j, 1, h, w), 3, stride=1, padding=1)
@@ -128,7 +131,7 @@ def implausible_cameras(conf, present, threshold: float, max_active_fraction: fl
 
 
 def without_cameras(frame, cameras):
-    """A copy of a FrameFields in which `cameras` are absent and their maps empty.
+    """Return a copy of a FrameFields in which `cameras` are absent and their maps empty.
 
     Absent is not enough: peak finding runs over every camera's maps, and a rejected
     camera's peaks would still cost their time.

@@ -182,11 +182,13 @@ class TrackerConfig:
     too many peaks or cells above peak_threshold (core.field_checks; off: no check). The
     reasons are in Tracker.rejected_cameras after each step."""
     field_max_active_fraction: float = 0.2
-    """Largest share of a camera's map cells above peak_threshold (real Shelf maps: at most
-    0.013; noise 0.7, saturated 1); above it the camera is rejected for the frame."""
+    """Largest share of a camera's map cells above peak_threshold (real maps: at most 0.002 on
+    Shelf, 0.01 on synthetic Campus; noise 0.7, saturated 1); above it the camera is rejected
+    for the frame (1: no check)."""
     field_max_peaks_per_map: float = 24.0
-    """Largest mean number of peaks per joint map of a camera (real Shelf maps: at most 3.3;
-    noise: hundreds); above it the camera is rejected for the frame (0: no check)."""
+    """Largest mean number of peaks per joint map of a camera (real maps: at most 4.7 on Shelf,
+    5.7 on the synthetic studio; uniform noise: ~1400); above it the camera is rejected for
+    the frame (0: no check)."""
 
     def __post_init__(self):
         for name in ('num_samples', 'paf_samples', 'refine_samples', 'min_joints',

@@ -44,7 +44,7 @@ def measure(source, frames: int = 0) -> dict:
     flat_cameras, rejected, cameras = 0, [], 0
     for index in range(count):
         fields = [None if f is None else quantise_uint8(f) for f in source.part_fields(index)]
-        frame = FrameFields.stack([f for f in fields], stamp=index / 25.0)
+        frame = FrameFields.stack(fields, stamp=index / 25.0)
         conf = torch.as_tensor(frame.conf)
         active, peaks, spread, high = map_statistics(conf, config.peak_threshold)
         present = frame.present

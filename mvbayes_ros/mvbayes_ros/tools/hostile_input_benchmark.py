@@ -10,6 +10,8 @@ frames in which some cameras send hostile maps instead of their own:
 - saturated_*: every confidence and PAF byte 255 (as a stuck encoder would send),
 - noise_*: uniform random bytes,
 - constant_*: every confidence 0.5 and PAFs 0,
+- scattered_*: the worst input the plausibility check lets through: per joint map 23 random
+  Gaussian blobs of height 1 (the check allows a mean of 24), every PAF byte 255,
 - `*_one`: camera 0 only (the others keep their real fields); `*_all`: every camera.
 
 Each variant runs in its own process, so that the peak resident memory (ru_maxrss) is its own;
@@ -26,8 +28,9 @@ import time
 
 import numpy as np
 
-VARIANTS = ('clean', 'saturated_one', 'noise_one', 'constant_one',
-            'saturated_all', 'noise_all', 'constant_all')
+VARIANTS = ('clean', 'saturated_one', 'noise_one', 'constant_one', 'scattered_one',
+            'saturated_all', 'noise_all', 'constant_all', 'scattered_all')
+SCATTERED_BLOBS = 23
 
 
 def hostile_fields(kind: str, like, rng):
@@ -42,6 +45,17 @@ def hostile_fields(kind: str, like, rng):
     elif kind == 'constant':
         conf_q = np.full(like.conf.shape, 128, np.uint8)
         paf_q = np.full(like.paf.shape, 128, np.uint8)
+    elif kind == 'scattered':
+        from ..core.fields import encode_uint8
+        from ..data.render import render_confidence
+        h, w = like.conf.shape[1:]
+        size = (int(w * like.stride), int(h * like.stride))
+        blobs = [np.column_stack([rng.uniform(0, size[0], SCATTERED_BLOBS),
+                                  rng.uniform(0, size[1], SCATTERED_BLOBS),
+                                  np.ones(SCATTERED_BLOBS)]) for _ in range(len(like.conf))]
+        conf = render_confidence(blobs, size, like.stride)[:, :h, :w]
+        conf_q, _ = encode_uint8(PartFields(conf, like.paf, like.stride))
+        paf_q = np.full(like.paf.shape, 255, np.uint8)
     else:
         raise ValueError(f'unknown hostile kind {kind!r}')
     return PartFields(decode_uint8(conf_q, False), decode_uint8(paf_q, True), like.stride)
