@@ -20,7 +20,7 @@ def strongest_cells(mask: torch.Tensor, score: torch.Tensor, k: int):
     top-k over the maps: its cost does not depend on how many cells are masked.
     """
     c, j, h, w = mask.shape
-    if k <= 0 or k >= h * w:
+    if k <= 0 or k >= h * w or int(mask.sum((2, 3)).max()) <= k:   # the cap does not bind
         return torch.nonzero(mask, as_tuple=True)
     masked = torch.where(mask, score, torch.full((), -math.inf, dtype=score.dtype,
                                                  device=score.device)).reshape(c * j, h * w)

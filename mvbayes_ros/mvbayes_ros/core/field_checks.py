@@ -19,7 +19,8 @@ from typing import Dict, Optional, Tuple
 
 import numpy as np
 import torch
-import torch.nn.functional as F
+
+from .initialisation import max_3x3
 
 MIN_STRIDE = 1.0
 """Image pixels per field cell at least: a field finer than the image holds nothing more."""
@@ -91,10 +92,9 @@ def map_statistics(conf: torch.Tensor, threshold: float):
     The share of cells above threshold, the mean number of local maxima above threshold per
     joint map, the value range (max - min) and the maximum.
     """
-    c, j, h, w = conf.shape
+    c = conf.shape[0]
     above = conf > threshold
-    local_max = F.max_pool2d(conf.reshape(c * j, 1, h, w), 3, stride=1, padding=1)
-    peaks = (above & (conf >= local_max.reshape(c, j, h, w))).sum((2, 3)).float()
+    peaks = (above & (conf >= max_3x3(conf))).sum((2, 3)).float()
     flat = conf.reshape(c, -1)
     high = flat.amax(1)
     return above.reshape(c, -1).float().mean(1), peaks.mean(1), high - flat.amin(1), high
