@@ -52,7 +52,7 @@
     subtractor: analytic
     subtraction_model_path: ''
     device: cpu
-    num_threads: 0
+    num_threads: 1
     seed: 0
     tracker:
       num_samples: 300
@@ -107,3 +107,12 @@
       track_velocity: 0.2
       max_body_step: 0.2
       subtraction_radius_px: 12.0
+      # Bounded work per frame whatever the input (issue 19); 0: no cap.
+      max_peaks_per_map: 32
+      max_points_per_joint: 512
+      max_clusters_per_joint: 64
+      max_tracks: 50
+      # Cameras whose maps no person makes (flat, noise-like, saturated) are ignored per frame.
+      field_checks: true
+      field_max_active_fraction: 0.2
+      field_max_peaks_per_map: 24.0

@@ -39,6 +39,8 @@ def initialise(obs, tracks: List[Track], config: TrackerConfig, initialiser, sub
         for candidate in candidates:
             near = nearest_track(candidate, tracks, config.pose_distance_threshold)
             if near is None:
+                if len(tracks) >= config.max_tracks:
+                    continue    # bounded work: no new person beyond max_tracks
                 track = start_track(candidate, reacquirable_track(candidate, tracks, config, rig))
                 break
             if reseeds(candidate, near, config):

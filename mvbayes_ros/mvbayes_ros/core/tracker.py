@@ -25,6 +25,7 @@ import torch
 
 from .births import initialise
 from .cameras import CameraRig
+from .field_checks import reject_implausible
 from .fields import FrameFields
 from .initialisation import PoseInitialiser
 from .observation import FrameObservation, TorchRig
@@ -57,6 +58,7 @@ class Tracker:
         self.reseed(seed)
         self.tracks: List[Track] = []
         self.ended_track_ids: List[int] = []
+        self.rejected_cameras = {}   # camera index -> (reason, message), last step
         self.last_stage_ms = {}
         self.frame_count = 0
         self._next_id = 0
@@ -84,6 +86,7 @@ class Tracker:
         self.ended_track_ids = []
         if not cfg.tracking:
             self.reset()
+        frame, self.rejected_cameras = reject_implausible(frame, cfg)
         obs = FrameObservation(frame, self.torch_rig, self.device, cfg.paf_samples, cfg.eps)
         timer.lap('observe')
         if self.tracks and frame.present.any():

@@ -158,6 +158,28 @@ class TrackerConfig:
     max_body_step: float = 0.2
     """Metres a torso joint moves at most in one frame (5 m/s at 25 Hz): a longer step (a
     re-found joint, a re-seeded track) does not count for the body velocity."""
+    max_peaks_per_map: int = 32
+    """Most part-map peaks kept per camera and joint, the strongest (0: all). Bounds the work
+    per frame whatever the input: a saturated or noisy map is all peaks."""
+    max_points_per_joint: int = 512
+    """Most triangulated 3D points per joint kept for clustering, the heaviest (0: all)."""
+    max_clusters_per_joint: int = 64
+    """Most clustered 3D joints per joint type kept for limb assembly, the heaviest (0: all);
+    with it the pose candidates of a frame are bounded too."""
+    max_tracks: int = 50
+    """Most live tracks: no new track starts beyond this (re-seeding a track still works)."""
+    field_checks: bool = True
+    """Treat a camera as absent for a frame whose confidence maps no person makes: flat, or
+    too many peaks or cells above peak_threshold (core.field_checks; off: no check). The
+    reasons are in Tracker.rejected_cameras after each step."""
+    field_max_active_fraction: float = 0.2
+    """Largest share of a camera's map cells above peak_threshold (real maps: at most 0.002 on
+    Shelf, 0.01 on synthetic Campus; noise 0.7, saturated 1); above it the camera is rejected
+    for the frame (1: no check)."""
+    field_max_peaks_per_map: float = 24.0
+    """Largest mean number of peaks per joint map of a camera (real maps: at most 4.7 on Shelf,
+    5.7 on the synthetic studio; uniform noise: ~1400); above it the camera is rejected for
+    the frame (0: no check)."""
 
     def __post_init__(self):
         for name in ('num_samples', 'paf_samples', 'refine_samples', 'min_joints',
@@ -188,6 +210,14 @@ class TrackerConfig:
             raise ValueError("TrackerConfig.estimate_weights must be 'joint' or 'pose'")
         if self.min_joints > NUM_JOINTS:
             raise ValueError(f'TrackerConfig.min_joints must be <= {NUM_JOINTS}')
+        for name in ('max_peaks_per_map', 'max_points_per_joint', 'max_clusters_per_joint',
+                     'field_max_peaks_per_map'):
+            if getattr(self, name) < 0:
+                raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: no cap)')
+        if self.max_tracks < 1:
+            raise ValueError('TrackerConfig.max_tracks must be >= 1')
+        if not 0.0 < self.field_max_active_fraction <= 1.0:
+            raise ValueError('TrackerConfig.field_max_active_fraction must be in (0, 1]')
 
     @classmethod
     def field_docs(cls):
