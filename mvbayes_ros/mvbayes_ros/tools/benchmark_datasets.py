@@ -4,7 +4,8 @@ Three kinds, one code path (a dataset in the Shelf detection layout, rendered in
 converted to a bag by `data.bags`, replayed through the node or stepped in-process):
 
 - `shelf`: the bundled Shelf session, frames 300..450 (its own numbering), PCP of actors
-  A1..A3 with the standard protocol, config/shelf.yaml.
+  A1..A3 with the standard protocol, config/shelf.yaml; with a user's ground truth
+  (actorsGT.mat or the Shelf text file) frames 300..600, the full protocol.
 - a folder DIR in the detection layout (`data.detection_layout`): any cameras, frames and
   image size, frames numbered from 0; PCP per ground-truth person id and CLEAR MOT when it
   has ground truth.
@@ -17,6 +18,7 @@ import functools
 import hashlib
 import json
 from pathlib import Path
+import re
 import time
 from typing import Callable, Dict, List, Optional
 
@@ -72,23 +74,78 @@ class BenchmarkDataset:
         return self._source_index[frame]
 
 
-def shelf_dataset(last_frame: int = SHELF_LAST) -> BenchmarkDataset:
-    """Return the bundled Shelf session: frames 300..last_frame, actors A1..A3."""
-    if not SHELF_FIRST < last_frame <= SHELF_LAST:
-        # Frames after 450 have no public ground truth: never scored, never tuned on.
-        raise ValueError(f'--last-frame must lie in {SHELF_FIRST + 1}..{SHELF_LAST}')
+def shelf_dataset(last_frame: Optional[int] = None, ground_truth=None) -> BenchmarkDataset:
+    """Return the bundled Shelf session, scored on actors A1..A3.
+
+    Without `ground_truth`: frames 300..last_frame (default and at most 450), scored with the
+    bundled ground truth. With a ground-truth file of the user's (`shelf_ground_truth`: the
+    public actorsGT.mat or the Shelf text layout): frames 300..last_frame (default: the last
+    detection frame, 600, the standard protocol), scored wherever that file has the frame.
+    """
     source = bags.ShelfSource(data_root() / 'shelf')
+    if ground_truth is None:
+        last_frame = SHELF_LAST if last_frame is None else last_frame
+        if not SHELF_FIRST < last_frame <= SHELF_LAST:
+            # Frames after 450 have no bundled ground truth: never scored, never tuned on.
+            raise ValueError(f'--last-frame must lie in {SHELF_FIRST + 1}..{SHELF_LAST} (or '
+                             'give --ground-truth for the frames after 450)')
+        available, origin = source.dataset.ground_truth, 'bundled ground truth'
+    else:
+        last_detection = source.frames[-1]
+        last_frame = last_detection if last_frame is None else last_frame
+        if not SHELF_FIRST < last_frame <= last_detection:
+            raise ValueError(f'--last-frame must lie in {SHELF_FIRST + 1}..{last_detection}')
+        available, origin = shelf_ground_truth(ground_truth), f'ground truth {ground_truth}'
     frames = [f for f in source.frames if SHELF_FIRST <= f <= last_frame]
     tracked = set(frames)
-    truth = {f: gt for f, gt in source.dataset.ground_truth.items() if f in tracked}
+    truth = {f: gt for f, gt in available.items() if f in tracked}
+    actors = (0, 1, 2)
+    if not any(a in gt.joints for gt in truth.values() for a in actors):
+        raise ValueError(f'{origin} has no actor A1..A3 in frames {frames[0]}..{frames[-1]}')
+    covers = scored_coverage(truth, actors)
     return BenchmarkDataset(
-        name='shelf', title='Shelf', source=source,
+        name='shelf', title=f'Shelf, {covers}', source=source,
         calibration_file=data_root() / 'shelf' / 'calibration.json',
         params_files=[config_dir() / 'shelf.yaml'], frames=frames, pcp_truth=truth,
-        pcp_actors=(0, 1, 2), tracking_truth={}, actor_label=lambda a: f'A{a + 1}',
+        pcp_actors=actors, tracking_truth={}, actor_label=lambda a: f'A{a + 1}',
         bag_metadata={'first_frame': str(SHELF_FIRST)},
         default_bag=Path('out/shelf_bag'), reference=SHELF_REFERENCE,
-        figure_frames=[f for f in (320, 380, 440) if f <= last_frame])
+        figure_frames=[f for f in ((320, 380, 440) if last_frame <= SHELF_LAST
+                                    else (340, 470, 560)) if f <= last_frame],
+        notes=[f'scored: {covers} ({origin})'])
+
+
+def shelf_ground_truth(path) -> Dict[int, object]:
+    """Read a user's Shelf ground truth: {dataset frame: data.shelf.GroundTruthFrame}.
+
+    - `.mat`: the public actorsGT.mat (`data.dataset_formats.read_actors_gt`); its cell i is
+      frame i, as VoxelPose and mvpose index it for frames 300..600.
+    - `.txt` (or `.txt.gz`): the Shelf text layout (`data.shelf.read_ground_truth`), whose first
+      block is frame 300, or frame A for a file named gt_frames_A_B.txt.
+    """
+    from ..data.shelf import read_ground_truth
+    path = Path(path)
+    name = path.name[:-3] if path.name.endswith('.gz') else path.name
+    if name.endswith('.mat'):
+        from ..data.dataset_formats import read_actors_gt
+        return read_actors_gt(path, first_frame=0)
+    if name.endswith('.txt'):
+        numbered = re.fullmatch(r'gt_frames_(\d+)_\d+\.txt', name)
+        return read_ground_truth(path, int(numbered[1]) if numbered else SHELF_FIRST)
+    raise ValueError(f'{path}: unknown Shelf ground-truth format (expected actorsGT.mat or the '
+                     'Shelf text layout, .txt)')
+
+
+def scored_coverage(truth: Dict[int, object], actors=(0, 1, 2)) -> str:
+    """Say which frames and actors a PCP run scores (actors in no frame are left out).
+
+    E.g. 'frames 300..450 (151 with ground truth), A1 151 frames, A3 151 frames'.
+    """
+    frames = sorted(truth)
+    counts = {a: sum(a in gt.joints for gt in truth.values()) for a in actors}
+    cells = [f'A{a + 1} {n} frames' for a, n in counts.items() if n]
+    return (f'frames {frames[0]}..{frames[-1]} ({len(frames)} with ground truth), '
+            + ', '.join(cells))
 
 
 def recording_dataset(root, last_frame: Optional[int] = None, ground_truth=None,

@@ -572,7 +572,8 @@ def build_parser():
                         'synthetic Campus scene, or a folder in the Shelf detection layout')
     parser.add_argument('--ground-truth', metavar='FILE',
                         help='DIR: ground-truth file (.json, Shelf .txt or actorsGT.mat) '
-                        'instead of the one found in DIR')
+                        'instead of the one found in DIR; shelf: actorsGT.mat or the Shelf '
+                        'text file, scores frames 300..600 (the full protocol)')
     parser.add_argument('--no-ground-truth', action='store_true',
                         help='DIR: do not score, even when DIR has ground truth')
     parser.add_argument('--frame-rate', type=float, default=FRAME_RATE,
@@ -604,7 +605,8 @@ def build_parser():
                         help="Shelf: the paper's Table 3 ablations (plus --param) in one table")
     parser.add_argument('--last-frame', type=int, default=None,
                         help='last tracked and scored frame (Shelf: 301..450, default 450; '
-                        'else default: the last one)')
+                        'Shelf with --ground-truth: up to 600, default 600; else default: the '
+                        'last one)')
     campus = parser.add_argument_group('campus_synthetic')
     campus.add_argument('--people', type=int, default=3, help='people in the scene')
     campus.add_argument('--num-frames', type=int, default=200, help='frames in the scene')
@@ -624,8 +626,8 @@ def build_parser():
 def load_benchmark_dataset(args):
     """Return the BenchmarkDataset named by --dataset (ValueError: a readable message)."""
     if args.dataset == 'shelf':
-        return datasets.shelf_dataset(LAST_SCORED if args.last_frame is None
-                                      else args.last_frame)
+        # The user's ground truth (actorsGT.mat, Shelf .txt) scores frames 300..600.
+        return datasets.shelf_dataset(args.last_frame, args.ground_truth)
     if args.ablations:
         raise ValueError("--ablations compares with the paper's Shelf table: only with "
                          '--dataset shelf')
