@@ -585,6 +585,10 @@ def build_parser():
     parser.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE')
     parser.add_argument('--figure', help='write the picture here (PNG)')
     parser.add_argument('--summary', help='write a JSON summary here')
+    parser.add_argument('--consistency', metavar='DIR',
+                        help='write the ground-truth-free consistency report of the first run '
+                        'here (tools.consistency_report: tables, picture; with ground truth '
+                        'also its flags against the parts PCP scores wrong)')
     parser.add_argument('--in-process', action='store_true', help='core tracker, no ROS')
     parser.add_argument('--bag', default=None,
                         help='bag folder, built if missing (default: out/shelf_bag for Shelf, '
@@ -727,6 +731,9 @@ def main(argv=None) -> int:
         from .benchmark_figure import make_figure
         make_figure(Path(args.figure), dataset, read_tracks(first_run.tracks_path))
         print(f'figure: {args.figure}')
+    if args.consistency:
+        from .consistency_report import report_dataset
+        report_dataset(dataset, first_run.tracks_path, Path(args.consistency))
     print(f'tracks: {first_run.tracks_path}')
     return 0
 
