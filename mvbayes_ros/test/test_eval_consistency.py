@@ -2,14 +2,13 @@
 import csv
 import json
 
-import numpy as np
-import pytest
-
 from mvbayes_ros.core.skeleton import JOINT_INDEX, JOINT_NAMES, LIMB_NAMES
 from mvbayes_ros.data import synthetic
 from mvbayes_ros.evaluation import consistency as cons
 from mvbayes_ros.evaluation.pcp import ground_truth_from_joints, PART_NAMES
 from mvbayes_ros.tools import shelf_benchmark as bench
+import numpy as np
+import pytest
 
 NUM_FRAMES = 6
 ARM = ('right_elbow', 'right_wrist')
@@ -24,7 +23,7 @@ def scene():
 
 
 def _tracks(scene, displaced=True):
-    """The true poses as tracks 10 and 11; track 10's right elbow and wrist moved by SHIFT."""
+    """Return the true poses as tracks 10, 11; track 10's right elbow and wrist moved by SHIFT."""
     tracks = {}
     for t, (ids, joints) in enumerate(scene.ground_truth()):
         joints = joints.copy()

@@ -5,14 +5,13 @@ text layout): the repository holds ground truth for frames 300..450 only.
 """
 import json
 
-import numpy as np
-import pytest
-import scipy.io
-
 from mvbayes_ros.data.paths import data_root
 from mvbayes_ros.data.shelf import read_ground_truth
 from mvbayes_ros.tools import benchmark_datasets as datasets
 from mvbayes_ros.tools import shelf_benchmark as bench
+import numpy as np
+import pytest
+import scipy.io
 
 FAST = ['--param', 'num_samples:=60', '--param', 'refine_samples:=10',
         '--param', 'num_threads:=1']
@@ -40,7 +39,7 @@ def _poses():
 
 @pytest.fixture(scope='module')
 def truth_files(tmp_path_factory):
-    """The same synthetic truth as actorsGT.mat and as gt_frames_300_305.txt."""
+    """Write the same synthetic truth as actorsGT.mat and as gt_frames_300_305.txt."""
     root = tmp_path_factory.mktemp('shelf_truth')
     poses = _poses()
     cells = np.empty((1, 4), object)

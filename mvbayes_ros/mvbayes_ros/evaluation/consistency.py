@@ -1,4 +1,4 @@
-"""A ground-truth-free consistency report: where do the tracks disagree with the detections?
+"""A ground-truth-free consistency report: where the tracks disagree with the detections.
 
 For every frame, track and joint, the report compares the track's estimate with the evidence
 the tracker itself saw, the part fields of every camera (docs/consistency.md):
@@ -136,7 +136,7 @@ def frame_evidence(rig: CameraRig, torch_rig: TorchRig, fields: FrameFields,
 
 
 def judge(distance_m: np.ndarray, support: np.ndarray, config: ConsistencyConfig):
-    """The flag rule: distances (C, ..., J) and support (..., L) -> joint and limb states."""
+    """Apply the flag rule: distances (C, ..., J), support (..., L) -> joint, limb states."""
     with np.errstate(invalid='ignore'):
         near = (distance_m <= config.near_radius).sum(0)
         agree = (distance_m <= config.agree_radius).sum(0)
@@ -351,6 +351,6 @@ def plot_report(report: ConsistencyReport, path, max_tracks: int = 6, title: str
     axes[-1, 0].set_xlabel('frame')
     if title:
         fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.3 / fig.get_size_inches()[1]))
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -110,8 +110,8 @@ def shelf_dataset(last_frame: Optional[int] = None, ground_truth=None) -> Benchm
         pcp_actors=actors, tracking_truth={}, actor_label=lambda a: f'A{a + 1}',
         bag_metadata={'first_frame': str(SHELF_FIRST)},
         default_bag=Path('out/shelf_bag'), reference=SHELF_REFERENCE,
-        figure_frames=[f for f in ((320, 380, 440) if last_frame <= SHELF_LAST
-                                    else (340, 470, 560)) if f <= last_frame],
+        figure_frames=[f for f in (320, 380, 440) if f <= last_frame] if last_frame <= SHELF_LAST
+        else [340, 470, 560],
         notes=[f'scored: {covers} ({origin})'])
 
 
