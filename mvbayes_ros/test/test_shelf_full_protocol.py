@@ -93,6 +93,8 @@ def test_frames_and_actors_covered(truth_files):
         datasets.shelf_dataset(451)
     with pytest.raises(ValueError, match='301..600'):
         datasets.shelf_dataset(601, mat)
+    unscored = datasets.shelf_dataset(use_ground_truth=False)   # e.g. for the report
+    assert unscored.frames == list(range(300, 601)) and not unscored.has_ground_truth
 
 
 def test_benchmark_scores_every_actor(truth_files, tmp_path, capsys):
@@ -110,3 +112,15 @@ def test_benchmark_scores_every_actor(truth_files, tmp_path, capsys):
     # A1 and A3 are the real people of those frames; nobody stands where A2 was put.
     assert run['per_actor']['A1'] >= 90.0 and run['per_actor']['A3'] >= 80.0, run
     assert run['per_actor']['A2'] == 0.0
+
+
+def test_unscored_shelf_run_with_consistency_report(tmp_path, capsys):
+    report = tmp_path / 'report'
+    rc = bench.main(['--in-process', '--no-ground-truth', '--last-frame', '302',
+                     '--output', str(tmp_path / 'tracks.jsonl'), '--consistency', str(report)]
+                    + FAST)
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    assert 'Shelf, frames 300..302, not scored' in text and 'PCP of the first run' not in text
+    assert 'consistency report (3 frames' in text and (report / 'joints.csv').is_file()
+    assert not (report / 'pcp_comparison.json').exists()

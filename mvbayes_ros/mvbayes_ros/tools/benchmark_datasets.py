@@ -74,15 +74,20 @@ class BenchmarkDataset:
         return self._source_index[frame]
 
 
-def shelf_dataset(last_frame: Optional[int] = None, ground_truth=None) -> BenchmarkDataset:
+def shelf_dataset(last_frame: Optional[int] = None, ground_truth=None,
+                  use_ground_truth: bool = True) -> BenchmarkDataset:
     """Return the bundled Shelf session, scored on actors A1..A3.
 
     Without `ground_truth`: frames 300..last_frame (default and at most 450), scored with the
     bundled ground truth. With a ground-truth file of the user's (`shelf_ground_truth`: the
     public actorsGT.mat or the Shelf text layout): frames 300..last_frame (default: the last
     detection frame, 600, the standard protocol), scored wherever that file has the frame.
+    Without ground truth (`use_ground_truth` False): frames 300..last_frame (default 600),
+    tracked and not scored (e.g. for the consistency report).
     """
     source = bags.ShelfSource(data_root() / 'shelf')
+    if not use_ground_truth:
+        return _unscored_shelf(source, last_frame)
     if ground_truth is None:
         last_frame = SHELF_LAST if last_frame is None else last_frame
         if not SHELF_FIRST < last_frame <= SHELF_LAST:
@@ -113,6 +118,22 @@ def shelf_dataset(last_frame: Optional[int] = None, ground_truth=None) -> Benchm
         figure_frames=[f for f in (320, 380, 440) if f <= last_frame] if last_frame <= SHELF_LAST
         else [340, 470, 560],
         notes=[f'scored: {covers} ({origin})'])
+
+
+def _unscored_shelf(source, last_frame: Optional[int]) -> BenchmarkDataset:
+    last_detection = source.frames[-1]
+    last_frame = last_detection if last_frame is None else last_frame
+    if not SHELF_FIRST < last_frame <= last_detection:
+        raise ValueError(f'--last-frame must lie in {SHELF_FIRST + 1}..{last_detection}')
+    frames = [f for f in source.frames if SHELF_FIRST <= f <= last_frame]
+    return BenchmarkDataset(
+        name='shelf', title=f'Shelf, frames {frames[0]}..{frames[-1]}, not scored',
+        source=source, calibration_file=data_root() / 'shelf' / 'calibration.json',
+        params_files=[config_dir() / 'shelf.yaml'], frames=frames, pcp_truth={},
+        pcp_actors=(0, 1, 2), tracking_truth={}, actor_label=lambda a: f'A{a + 1}',
+        bag_metadata={'first_frame': str(SHELF_FIRST)}, default_bag=Path('out/shelf_bag'),
+        figure_frames=[f for f in (340, 470, 560) if f <= last_frame],
+        notes=['no ground truth: tracks and latency only'])
 
 
 def shelf_ground_truth(path) -> Dict[int, object]:

@@ -64,12 +64,11 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         if args.dataset == 'shelf':
-            dataset = datasets.shelf_dataset(args.last_frame, args.ground_truth)
+            dataset = datasets.shelf_dataset(args.last_frame, args.ground_truth,
+                                             not args.no_ground_truth)
         else:
             dataset = datasets.recording_dataset(args.dataset, args.last_frame, args.ground_truth,
                                                  not args.no_ground_truth, args.frame_rate)
-        if args.no_ground_truth:
-            dataset.pcp_truth = {}
         report_dataset(dataset, args.tracks, args.output)
     except (ValueError, OSError) as err:
         print(f'consistency_report: error: {err}', file=sys.stderr)

@@ -35,6 +35,9 @@ detections when missing, too short or (a DIR) made from other files. Shelf frame
 are tracked and scored: the frames with ground truth, with the standard protocol of
 ../shared/data/README.md (`evaluation.pcp`): per actor A1, A3, aAvg and gAvg, per run and as
 mean and standard deviation over `--runs` seeds (seed, seed + 1, ...).
+With `--ground-truth` (the public actorsGT.mat or the Shelf text layout) Shelf frames 300..600
+are tracked and scored, actors A1..A3 (`benchmark_datasets.shelf_dataset`). `--consistency DIR`
+writes the ground-truth-free consistency report of the first run (`tools.consistency_report`).
 Latency per frame: node mode, from the replay publishing a frame's last message to the
 recorder receiving the tracker's answer; in-process, the tracker's step time.
 
@@ -575,7 +578,8 @@ def build_parser():
                         'instead of the one found in DIR; shelf: actorsGT.mat or the Shelf '
                         'text file, scores frames 300..600 (the full protocol)')
     parser.add_argument('--no-ground-truth', action='store_true',
-                        help='DIR: do not score, even when DIR has ground truth')
+                        help='DIR: do not score, even when DIR has ground truth; shelf: '
+                        'track frames 300..600 unscored (e.g. for --consistency)')
     parser.add_argument('--frame-rate', type=float, default=FRAME_RATE,
                         help='DIR: frames per second of the recording (stamps)')
     parser.add_argument('--params-file', action='append', default=[], metavar='YAML',
@@ -631,7 +635,10 @@ def load_benchmark_dataset(args):
     """Return the BenchmarkDataset named by --dataset (ValueError: a readable message)."""
     if args.dataset == 'shelf':
         # The user's ground truth (actorsGT.mat, Shelf .txt) scores frames 300..600.
-        return datasets.shelf_dataset(args.last_frame, args.ground_truth)
+        if args.ablations and args.no_ground_truth:
+            raise ValueError('--ablations scores PCP: not with --no-ground-truth')
+        return datasets.shelf_dataset(args.last_frame, args.ground_truth,
+                                      not args.no_ground_truth)
     if args.ablations:
         raise ValueError("--ablations compares with the paper's Shelf table: only with "
                          '--dataset shelf')
