@@ -740,7 +740,11 @@ def main(argv=None) -> int:
         print(f'figure: {args.figure}')
     if args.consistency:
         from .consistency_report import report_dataset
-        report_dataset(dataset, first_run.tracks_path, Path(args.consistency))
+        try:
+            report_dataset(dataset, first_run.tracks_path, Path(args.consistency))
+        except (ValueError, OSError) as err:
+            print(f'shelf_benchmark: error: consistency report: {err}', file=sys.stderr)
+            return 1
     print(f'tracks: {first_run.tracks_path}')
     return 0
 
