@@ -37,6 +37,9 @@ detections when missing, too short or (a DIR) made from other files. Shelf frame
 are tracked and scored: the frames with ground truth, with the standard protocol of
 docs/data_formats.md (`evaluation.pcp`): per actor A1, A3, aAvg and gAvg, per run and as
 mean and standard deviation over `--runs` seeds (seed, seed + 1, ...).
+With `--ground-truth` (the public actorsGT.mat or the Shelf text layout) Shelf frames 300..600
+are tracked and scored, actors A1..A3 (`benchmark_datasets.shelf_dataset`). `--consistency DIR`
+writes the ground-truth-free consistency report of the first run (`tools.consistency_report`).
 Latency per frame: node mode, from the replay publishing a frame's last message to the
 recorder receiving the tracker's answer; in-process, the tracker's step time.
 
@@ -580,9 +583,11 @@ def build_parser():
                         'synthetic Campus scene, or a folder in the Shelf detection layout')
     parser.add_argument('--ground-truth', metavar='FILE',
                         help='DIR: ground-truth file (.json, Shelf .txt or actorsGT.mat) '
-                        'instead of the one found in DIR')
+                        'instead of the one found in DIR; shelf: actorsGT.mat or the Shelf '
+                        'text file, scores frames 300..600 (the full protocol)')
     parser.add_argument('--no-ground-truth', action='store_true',
-                        help='DIR: do not score, even when DIR has ground truth')
+                        help='DIR: do not score, even when DIR has ground truth; shelf: '
+                        'track frames 300..600 unscored (e.g. for --consistency)')
     parser.add_argument('--frame-rate', type=float, default=FRAME_RATE,
                         help='DIR: frames per second of the recording (stamps)')
     parser.add_argument('--params-file', action='append', default=[], metavar='YAML',
@@ -592,6 +597,10 @@ def build_parser():
     add_param_argument(parser)
     parser.add_argument('--figure', help='write the picture here (PNG)')
     parser.add_argument('--summary', help='write a JSON summary here')
+    parser.add_argument('--consistency', metavar='DIR',
+                        help='write the ground-truth-free consistency report of the first run '
+                        'here (tools.consistency_report: tables, picture; with ground truth '
+                        'also its flags against the parts PCP scores wrong)')
     parser.add_argument('--in-process', action='store_true', help='core tracker, no ROS')
     parser.add_argument('--bag', default=None,
                         help='bag folder, built if missing (default: out/shelf_bag for Shelf, '
@@ -620,7 +629,8 @@ def build_parser():
                         help="Shelf: the paper's Table 3 ablations (plus --param) in one table")
     parser.add_argument('--last-frame', type=int, default=None,
                         help='last tracked and scored frame (Shelf: 301..450, default 450; '
-                        'else default: the last one)')
+                        'Shelf with --ground-truth: up to 600, default 600; else default: the '
+                        'last one)')
     campus = parser.add_argument_group('campus_synthetic')
     campus.add_argument('--people', type=int, default=3, help='people in the scene')
     campus.add_argument('--num-frames', type=int, default=200, help='frames in the scene')
@@ -640,8 +650,11 @@ def build_parser():
 def load_benchmark_dataset(args):
     """Return the BenchmarkDataset named by --dataset (ValueError: a readable message)."""
     if args.dataset == 'shelf':
-        return datasets.shelf_dataset(LAST_SCORED if args.last_frame is None
-                                      else args.last_frame)
+        # The user's ground truth (actorsGT.mat, Shelf .txt) scores frames 300..600.
+        if args.ablations and args.no_ground_truth:
+            raise ValueError('--ablations scores PCP: not with --no-ground-truth')
+        return datasets.shelf_dataset(args.last_frame, args.ground_truth,
+                                      not args.no_ground_truth)
     if args.ablations:
         raise ValueError("--ablations compares with the paper's Shelf table: only with "
                          '--dataset shelf')
@@ -749,6 +762,13 @@ def main(argv=None) -> int:
         from .benchmark_figure import make_figure
         make_figure(Path(args.figure), dataset, read_tracks(first_run.tracks_path))
         print(f'figure: {args.figure}')
+    if args.consistency:
+        from .consistency_report import report_dataset
+        try:
+            report_dataset(dataset, first_run.tracks_path, Path(args.consistency))
+        except (ValueError, OSError) as err:
+            print(f'shelf_benchmark: error: consistency report: {err}', file=sys.stderr)
+            return 1
     print(f'tracks: {first_run.tracks_path}')
     if args.check:
         return check_goal(args, results, mode, params, dataset)
