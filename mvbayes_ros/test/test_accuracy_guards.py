@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """End-to-end accuracy guards: short, deterministic runs with bounds set from measurement.
 
 Each guard runs the shipped tracker (learned models, one torch thread, seed 0) in-process on

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Lock-step accounting: every frame is recorded, or reported with the reason it is not."""
 import json
 

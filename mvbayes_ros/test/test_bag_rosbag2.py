@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """replay on bags rosbag2 itself wrote (metadata version 4), QoS, /clock and lock step."""
 import json
 import os

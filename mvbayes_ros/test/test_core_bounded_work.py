@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Bounded work per frame whatever the input (issue 19): caps, and hostile frames end to end."""
 import time
 import tracemalloc

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Part-field checks (core.field_checks): geometry against the calibration, plausibility."""
 import math
 

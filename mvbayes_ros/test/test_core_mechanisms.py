@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """One focused test per mechanism of the filter, on a small scene built for it.
 
 Each test fails when its mechanism is switched off (its TrackerConfig setting) or broken;

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Data files are found relative to the package or given by option, never at machine paths."""
 from pathlib import Path
 import subprocess

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """scripts/demo.sh writes its picture and tracks outside the tracked tree and says where."""
 import os
 from pathlib import Path

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Every tool command in README.md and docs/ parses as written (nothing is run).
 
 Commands are taken from shell code blocks and inline code spans that start with one of the

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The ground-truth-free consistency report flags the joints that disagree with the detections."""
 import csv
 import json

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Fault injection: the tracker node against misbehaving cameras, clocks and input floods.
 
 Most scenarios drive the real node object in this process: its subscription callbacks

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """TrackedSkeleton version 2: root, heading, velocity, covariance, confidence, limbs, ended."""
 from types import SimpleNamespace
 

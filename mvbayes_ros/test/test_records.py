@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The benchmark records: README numbers match them, provenance, index, resumable runs."""
 import json
 from pathlib import Path

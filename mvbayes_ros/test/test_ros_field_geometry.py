@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Part-field messages checked against the calibrated image size (issue 19)."""
 import numpy as np
 import pytest

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The tracker node with hostile part fields on one camera, in process (no DDS traffic)."""
 import json
 

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Setup and image mode on a machine without npm (no registry access needed)."""
 import hashlib
 import os

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """shelf_benchmark with the user's Shelf ground truth: frames 300..600, actors A1..A3.
 
 The ground truth here is synthetic (written in the public actorsGT.mat layout and in the Shelf

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The one --param syntax of the tools (tools/cli_params.py), and each tool reading it."""
 import argparse
 

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """MoveNet MultiPose: conversion and decoding against TensorFlow.js, fetch, COCO-17 mapping.
 
 Checked against the graph's own outputs, run by TensorFlow.js 4.22 (pure-JS CPU backend) and

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Photos of people in an image bag -> replay -> tracker node (MoveNet front end) -> skeletons.
 
 The bag (MCAP, rosbags) holds a photo-billboard scene (data.billboard_scene): two people (the

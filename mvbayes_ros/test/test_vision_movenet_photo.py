@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The MoveNet front end on a real photo: keypoints on the hand-checked joints, fields, people.
 
 The photo and its hand-checked pixels are those of test_vision_photo.py (matplotlib's

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """New people (Sec. 3.3): subtract the tracked, find candidates, start or restart tracks.
 
 The maps are cleared of everyone already tracked (a subtractor on the maps, or the analytic

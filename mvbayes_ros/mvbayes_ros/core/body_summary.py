@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Per-person summaries of a tracked pose for downstream nodes: root, heading, confidence.
 
 Vectorised over tracks; ROS-free (the node's conversions put them into TrackedSkeleton v2).

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Caps that bound the per-frame work whatever the input: keep the strongest k of each group.
 
 A saturated or noisy confidence map makes every cell a peak, and every peak pair a 3D point;

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Checks of part fields before tracking: geometry against the calibration, and plausibility.
 
 Geometry (`field_geometry_problem`): a camera's field of a w x h image at stride s has

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """A person only one camera sees: depth from the floor, and re-finding the track afterwards.
 
 In a one-view spell no camera pair supports the body, so its depth along the one view's line

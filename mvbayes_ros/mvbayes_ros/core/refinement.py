@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Joint refinement by random search (Sec. 3.2), with the priors on its moves.
 
 Every joint of every sample tries M Gaussian offsets and keeps the one with the highest

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Importance resampling per camera pair (Eq. 6-8) by stochastic universal sampling (SUS).
 
 SUS is vectorised over many weight vectors at once: every track's every camera pair is one

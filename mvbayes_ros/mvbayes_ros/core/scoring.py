@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The estimate of every track (Sec. 3.4), its score and what the views see of it.
 
 `estimate_tracks` turns the tracks' samples into one `TrackFrame` per track: the weighted mean

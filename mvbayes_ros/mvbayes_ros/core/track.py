@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """One person's filter: its samples, what it remembers between frames, and its life cycle.
 
 A `Track` holds the N pose samples (and the motion model's hidden state per sample) and the

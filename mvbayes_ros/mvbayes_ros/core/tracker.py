@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The recursive Bayesian multi-person pose tracker (Kwon, Tanke and Gall, ACCV 2020).
 
 Every person is a set of 3D pose samples with its own filter (`track.Track`). One `step` per

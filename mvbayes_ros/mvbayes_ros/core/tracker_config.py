@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Every tunable number of the tracker, documented where it is defined.
 
 The node declares each field as the ROS parameter `tracker.<name>` with its docstring as

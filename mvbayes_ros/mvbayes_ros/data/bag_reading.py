@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Read rosbag2 bags of every metadata version (1-9) for playback, without ROS.
 
 `rosbags`' directory reader matches the topics of metadata.yaml to those of the storage files

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Replay bags recorded with an older definition of a message type (e.g. TrackedSkeleton v1).
 
 A rosbag2 bag stores each topic's message definition (MCAP schemas; the message_definitions

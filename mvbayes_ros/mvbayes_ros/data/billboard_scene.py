@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Camera images of real people for end-to-end tests of the image path: photo billboards.
 
 A 2D detector needs photographs of people, and a tracker needs them seen from several

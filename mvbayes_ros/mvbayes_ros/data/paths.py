@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Where the project's data lives: the bundled `data/` folder and the user's motion capture.
 
 The bundled folder (the repository's top-level `data/`) is looked up in order:

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """A ground-truth-free consistency report: where the tracks disagree with the detections.
 
 For every frame, track and joint, the report compares the track's estimate with the evidence

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The goals a benchmark run is held to with `--check` (exit status 3 when one is missed).
 
 shelf_benchmark checks the mean over its runs of the figures below (per dataset; a folder in

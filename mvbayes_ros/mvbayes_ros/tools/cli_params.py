@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The one `--param name:=value` syntax of the command-line tools.
 
 Every tool that overrides tracker parameters (shelf_benchmark, tracking_benchmark,

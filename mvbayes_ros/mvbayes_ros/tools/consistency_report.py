@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """consistency_report: where a recording's tracks disagree with its detections (no ground truth).
 
     python -m mvbayes_ros.tools.consistency_report --tracks out/x.jsonl --output out/report

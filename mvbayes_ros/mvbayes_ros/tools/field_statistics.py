@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """How far real part fields are from the plausibility limits and the caps (issue 19).
 
     python -m mvbayes_ros.tools.field_statistics [--dataset shelf|studio|campus] [--frames N]

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Account for every frame of a lock-step run: tracked and recorded, or why not.
 
 Lock step (replay --step-topic) is meant to track every frame. After a run, each frame the

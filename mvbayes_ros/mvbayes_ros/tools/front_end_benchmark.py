@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The two 2D front ends side by side: per-image and per-frame cost, and the node's rate.
 
 Run as ``part_network_benchmark --compare`` (or this module). Images: a photo-billboard scene

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Frame time and memory of the core tracker under hostile part fields (issue 19).
 
     python -m mvbayes_ros.tools.hostile_input_benchmark [--frames 3] [--warmup 10]
@@ -27,6 +29,8 @@ import sys
 import time
 
 import numpy as np
+
+from .cli_params import add_param_argument, parse_params
 
 VARIANTS = ('clean', 'saturated_one', 'noise_one', 'constant_one', 'scattered_one',
             'saturated_all', 'noise_all', 'constant_all', 'scattered_all')
@@ -101,25 +105,17 @@ def run_variant(variant: str, frames: int, warmup: int, params: dict) -> dict:
             'rejected': {str(k): v[0] for k, v in rejected.items()}}
 
 
-def _parse_param(text: str):
-    name, _, value = text.partition('=')
-    try:
-        return name, json.loads(value)
-    except json.JSONDecodeError:
-        return name, value
-
-
 def main(argv=None):
     """Run every variant in a child process and print one line each."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--frames', type=int, default=3, help='hostile frames per variant')
     parser.add_argument('--warmup', type=int, default=10, help='real frames first')
     parser.add_argument('--variants', default=','.join(VARIANTS))
-    parser.add_argument('--param', action='append', default=[], help='name=value (JSON)')
+    add_param_argument(parser)
     parser.add_argument('--timeout', type=float, default=300.0, help='s per variant')
     parser.add_argument('--child', default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    params = dict(_parse_param(p) for p in args.param)
+    params = parse_params(args.param)
     if args.child:
         print(json.dumps(run_variant(args.child, args.frames, args.warmup, params)))
         return 0

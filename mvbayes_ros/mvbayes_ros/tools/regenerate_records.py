@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """regenerate_records: re-measure every record in docs/benchmarks/ that the README quotes.
 
     scripts/regenerate_records.sh [--only shelf,ablations] [--list] [--fresh] [--threads 1]

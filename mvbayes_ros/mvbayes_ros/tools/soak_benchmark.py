@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """soak_benchmark: the bundled Shelf session in a bag loop at 2x real time, for a long time.
 
     soak_benchmark [--duration 600] [--rate 2.0] [--sample-period 5] [--json out/soak.json]
@@ -34,6 +36,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from . import benchmark_datasets as datasets
+from .cli_params import add_param_argument
 from .benchmark_datasets import config_dir
 from .shelf_benchmark import (_child_env, _stop, _tail, dds_profile_env, node_parameter_args,
                               parse_param, write_dataset_parameters)
@@ -159,8 +162,7 @@ def build_parser():
                         help='seconds between memory samples')
     parser.add_argument('--json', help='write the full record here')
     parser.add_argument('--bag', default='out/shelf_bag', help='Shelf bag, built if missing')
-    parser.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE',
-                        help='tracker node parameter (as in shelf_benchmark)')
+    add_param_argument(parser, 'tracker node parameter NAME:=VALUE (as in shelf_benchmark)')
     parser.add_argument('--best-effort', action='store_true',
                         help='node subscribes best effort (the live default) instead of '
                         'reliable: large messages may vanish, counted as stamp gaps')

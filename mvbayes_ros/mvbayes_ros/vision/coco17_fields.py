@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Grouped COCO-17 keypoints (one row per detected person) -> the tracker's part fields.
 
 Rendered by data.render, the renderer of the Shelf detections (data.body25), with the same

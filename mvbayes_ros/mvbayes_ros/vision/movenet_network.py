@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The MoveNet front end: camera images -> people (COCO-17) -> part fields, all cameras at once.
 
 `MoveNetNetwork` has the interface of vision.part_network.PartNetwork (``fields``,

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """TF.js graph model -> ONNX graph, for convolutional networks such as OpenPose or MoveNet.
 
 Supported ops: Placeholder (one NHWC input, float32 in ONNX whatever its TF type), Const

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Make movenet_reference.npz: MoveNet MultiPose's own outputs, run by TensorFlow.js.
 
 Not used at run time; kept to show (and redo) how the fixture of test_vision_movenet.py was
