@@ -19,6 +19,8 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import render
+from .body25 import to_part_fields
+from .detection_model import check_detection_model, MeasuredDetectionModel
 from ..core.cameras import Camera, CameraRig
 from ..core.fields import FrameFields, PartFields
 from ..core.skeleton import JOINT_INDEX, JOINT_NAMES, LIMBS, NUM_JOINTS, NUM_LIMBS
@@ -300,6 +302,9 @@ class SceneConfig:
     paf_half_width_px: Optional[float] = None  # defaults to the stride
     fps: float = 25.0
     noise: NoiseConfig = field(default_factory=NoiseConfig)
+    # 'synthetic': the plain detections above; 'shelf_measured': BODY_25 detections with the
+    # statistics of the real Shelf ones (`data.detection_model`), cross-person limb scores too.
+    detection_model: str = 'synthetic'
 
 
 @dataclass
@@ -317,6 +322,7 @@ class SyntheticFrame:
     owners: List[List[np.ndarray]]      # per camera, per joint (n,) person id, -1: false peak
     segments: List[List[np.ndarray]]    # per camera, per limb (m, 5) [ua, va, ub, vb, weight]
     segment_owners: List[List[np.ndarray]]  # per camera, per limb (m,) person id
+    body25: Optional[list] = None   # per camera Body25Detections of a detection model, if any
 
     def views_per_joint(self) -> np.ndarray:
         """Return (P, 14) how many cameras detected each joint."""
@@ -333,6 +339,7 @@ class SyntheticScene:
         self.config = config or SceneConfig()
         self.seed = int(seed)
         self.clips = list(clips) if clips is not None else load_motion_clips()
+        check_detection_model(self.config.detection_model)
         rng = np.random.default_rng([self.seed, 0x5CE7E])
         self.presence = self._draw_presence(rng)
         self.trajectories = self._draw_trajectories(rng)  # (N, T, 14, 3)
@@ -515,7 +522,7 @@ class SyntheticScene:
             segments.append(cam_segs)
             segment_owners.append([self.person_ids[people][both[:, limb]]
                                    for limb in range(NUM_LIMBS)])
-            if dropped[cam]:
+            if dropped[cam] or cfg.detection_model != 'synthetic':
                 per_camera.append(None)
                 continue
             size = (int(width), int(height))
@@ -523,11 +530,56 @@ class SyntheticScene:
             paf = render.render_paf(cam_segs, size, cfg.stride,
                                     cfg.paf_half_width_px or cfg.stride)
             per_camera.append(PartFields(conf, paf, cfg.stride))
+        frame = SyntheticFrame(t, None, self.person_ids[people], joints, visible, in_view,
+                               occluded, candidates, owners, segments, segment_owners)
+        if cfg.detection_model != 'synthetic':
+            frame.body25 = self._measured_detections(frame, uv, depth)
+            half_width = cfg.paf_half_width_px or cfg.stride
+            per_camera = [None if dropped[cam] else to_part_fields(
+                frame.body25[cam], tuple(self.rig.image_sizes[cam]), cfg.stride, cfg.sigma_px,
+                half_width) for cam in range(num_cams)]
         if all(f is None for f in per_camera):  # FrameFields needs one camera: keep the first
             per_camera[0] = PartFields(*self._empty_fields(0), cfg.stride)
-        fields = FrameFields.stack(per_camera, stamp=t / cfg.fps)
-        return SyntheticFrame(t, fields, self.person_ids[people], joints, visible, in_view,
-                              occluded, candidates, owners, segments, segment_owners)
+        frame.fields = FrameFields.stack(per_camera, stamp=t / cfg.fps)
+        return frame
+
+    def _measured_detections(self, frame: SyntheticFrame, uv, depth) -> list:
+        """Per camera the BODY_25 detections of the measured model (`data.detection_model`).
+
+        The model sees every in-view joint not hidden by a scripted spell, occluded or not,
+        and decides itself what it misses; the scene's own misses and false peaks are unused.
+        """
+        model = MeasuredDetectionModel.from_record()
+        rng = np.random.default_rng([self.seed, 2, frame.index])  # apart from the scene's draws
+        jitter = self.config.noise.jitter_px
+        mid_uv, mid_depth = self.rig.project(_hip_centre(frame.joints))
+        focal = self.rig.K[:, 0, 0]
+        hidden = self._hidden[:, self.present(frame.index), frame.index]     # (C, P)
+        num_people = len(frame.person_ids)
+        hips = [_J['left_hip'], _J['right_hip']]
+        out = []
+        for cam in range(len(self.rig)):
+            size = tuple(int(v) for v in self.rig.image_sizes[cam])
+            uv25 = np.zeros((num_people, BODY25_NUM_JOINTS, 2))
+            depth25 = np.ones((num_people, BODY25_NUM_JOINTS))
+            in_view25 = np.zeros((num_people, BODY25_NUM_JOINTS), bool)
+            covered25 = np.zeros((num_people, BODY25_NUM_JOINTS), bool)
+            for body25, ours in BODY25_FROM_JOINTS14.items():
+                uv25[:, body25], depth25[:, body25] = uv[cam, :, ours], depth[cam, :, ours]
+                in_view25[:, body25] = frame.in_view[cam, :, ours]
+                covered25[:, body25] = frame.occluded[cam, :, ours]
+            uv25[:, BODY25_MID_HIP], depth25[:, BODY25_MID_HIP] = mid_uv[cam], mid_depth[cam]
+            in_view25[:, BODY25_MID_HIP] = frame.in_view[cam][:, hips].any(axis=1)
+            covered25[:, BODY25_MID_HIP] = frame.occluded[cam][:, hips].all(axis=1)
+            noisy = uv25 + rng.normal(0.0, jitter, uv25.shape) if jitter > 0 else uv25
+            reported = in_view25 & ~hidden[cam][:, None] \
+                & np.all((noisy >= 0) & (noisy <= np.asarray(size) - 1.0), axis=-1)
+            people_of = [np.flatnonzero(reported[:, j]) for j in range(BODY25_NUM_JOINTS)]
+            out.append(model.detections(
+                rng, [noisy[p, j] for j, p in enumerate(people_of)], people_of,
+                [covered25[p, j] for j, p in enumerate(people_of)], uv25,
+                focal[cam] / np.maximum(depth25, 0.1), in_view25 & ~hidden[cam][:, None], size))
+        return out
 
     def _empty_fields(self, cam):
         rows, cols = render.field_shape(tuple(self.rig.image_sizes[cam]), self.config.stride)
@@ -586,8 +638,8 @@ _VIA_MID_HIP = {(BODY25_MID_HIP, 9): (_J['neck'], _J['right_hip']),
                 (BODY25_MID_HIP, 12): (_J['neck'], _J['left_hip'])}
 
 
-def _body25_detections(frame: SyntheticFrame, cam: int, mid_hip_uv: np.ndarray, image_size):
-    """One camera's BODY_25 candidates (25 arrays (n, 3), pixels) and PAF score matrices.
+def _body25_candidates(frame: SyntheticFrame, cam: int, mid_hip_uv: np.ndarray, image_size):
+    """One camera's BODY_25 candidates (25 arrays (n, 3), pixels) and their owners' ids.
 
     MidHip is emitted for every person with at least one detected hip: the mean of the two
     hip detections, or the projected true hip midpoint when only one hip was detected.
@@ -610,6 +662,12 @@ def _body25_detections(frame: SyntheticFrame, cam: int, mid_hip_uv: np.ndarray, 
     mid[:, :2] = np.clip(mid[:, :2], 0.0, np.asarray(image_size, float) - 1.0)
     cands[BODY25_MID_HIP] = mid
     owners[BODY25_MID_HIP] = frame.person_ids[with_hip]
+    return cands, owners
+
+
+def _body25_detections(frame: SyntheticFrame, cam: int, mid_hip_uv: np.ndarray, image_size):
+    """One camera's BODY_25 candidates (`_body25_candidates`) and PAF score matrices."""
+    cands, owners = _body25_candidates(frame, cam, mid_hip_uv, image_size)
 
     # Affinity of a candidate pair: the rendered limb weight where both belong to one person.
     weight_of = {}
@@ -665,8 +723,11 @@ def write_detection_layout(scene: SyntheticScene, out_dir, frames: Optional[Sequ
                              'joints': np.round(frame.joints, 5).tolist()})
         mid_hip_uv, _ = scene.rig.project(_hip_centre(frame.joints))
         for cam_index, cam in enumerate(scene.rig.cameras):
-            cands, pafs = _body25_detections(frame, cam_index, mid_hip_uv[cam_index],
-                                             (cam.width, cam.height))
+            if frame.body25 is not None:   # a detection model's own BODY_25 output
+                cands, pafs = frame.body25[cam_index].joints, frame.body25[cam_index].pafs
+            else:
+                cands, pafs = _body25_detections(frame, cam_index, mid_hip_uv[cam_index],
+                                                 (cam.width, cam.height))
             out = lines[cam_index]
             scale = np.array([cam.width - 1, cam.height - 1, 1.0])
             for joint in cands:

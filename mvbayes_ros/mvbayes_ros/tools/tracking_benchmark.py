@@ -26,6 +26,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from .speed_benchmark import _parse_params, make_tracker
+from ..data.detection_model import DETECTION_MODELS
 from ..data.synthetic import (make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene,
                               write_detection_layout)
 from ..evaluation.mot import (evaluate_tracking, JOINT_THRESHOLD_M, predictions_from_estimates,
@@ -40,7 +41,7 @@ says it does not know them that well, as a consumer reading its uncertainty woul
 
 def make_scene(num_people: int = 6, num_cameras: int = 4, num_frames: int = 300,
                seed: int = 0, half_side: float = 1.3, hide_events: int = 2,
-               hide_frames: int = 15) -> SyntheticScene:
+               hide_frames: int = 15, detection_model: str = 'synthetic') -> SyntheticScene:
     """Build the crowded studio: small floor, people coming and going, occlusion and noise.
 
     Cameras are at head height (1.8 m), so people hide each other more than from above. On
@@ -55,7 +56,8 @@ def make_scene(num_people: int = 6, num_cameras: int = 4, num_frames: int = 300,
     config = SceneConfig(num_people=num_people, num_frames=num_frames,
                          volume=((-half_side, half_side), (-half_side, half_side)),
                          min_separation=0.5, enter_exit=True,
-                         min_presence=min(60, num_frames), noise=noise)
+                         min_presence=min(60, num_frames), noise=noise,
+                         detection_model=detection_model)
     scene = SyntheticScene(rig, config, seed=seed)
     rng = np.random.default_rng([seed, 0x41DE])
     for person, (enter, leave) in enumerate(scene.presence):
@@ -126,7 +128,7 @@ def scene_statistics(scene: SyntheticScene):
 def run_scene(args, params, seed: int) -> dict:
     """Build one studio scene, run tracking (and the baseline), print and return the reports."""
     scene = make_scene(args.people, args.cameras, args.frames, seed,
-                       hide_events=args.hide_events)
+                       hide_events=args.hide_events, detection_model=args.detections)
     truth, stats = scene_statistics(scene)
     print(f'scene {seed}: {args.cameras} cameras, {args.people} people, {args.frames} frames, '
           f'{stats["person_frames"]} person-frames, {stats["entries"]} entries, '
@@ -164,6 +166,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                         help='scenes with seeds seed, seed + 1, ...; the goal is on their mean')
     parser.add_argument('--hide-events', type=int, default=2,
                         help='spells per person seen by one camera only (15 frames each)')
+    parser.add_argument('--detections', choices=DETECTION_MODELS, default='synthetic',
+                        help="detection model: the scenes' own or 'shelf_measured' (real Shelf "
+                             'statistics, cross-person limb scores)')
     parser.add_argument('--param', action='append', default=[], metavar='KEY=VALUE',
                         help='tracker parameter override (JSON value), repeatable')
     parser.add_argument('--confirmed-only', action='store_true',
