@@ -29,7 +29,8 @@ false candidates beside the same person (`false_both_own_pairs`), or any other.
 `false_distance_m` is how far false candidates that are not hallucinations lie from the
 nearest annotated joint, `false_at_missed_joint` the share of them beside a person whose same
 joint has no true candidate (a displaced detection rather than an extra one). Rates per person
-(`false_per_person`) are per annotated person in view.
+(`false_per_person`, `annotated_candidates_per_person`: true and false candidates, i.e. not
+those of unannotated people) are per annotated person in view.
 """
 from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
@@ -103,6 +104,7 @@ class _Accumulator:
         self.annotated = np.zeros(NUM_BODY25_JOINTS)   # annotated joints inside the image
         self.missed = np.zeros(NUM_BODY25_JOINTS)
         self.false = np.zeros(NUM_BODY25_JOINTS)
+        self.true = np.zeros(NUM_BODY25_JOINTS)
         self.hallucinated = np.zeros(NUM_BODY25_JOINTS)
         self.true_scores, self.false_scores, self.false_distance = [], [], []
         self.rows = np.zeros(2, int)                   # [model limbs, all limbs]
@@ -160,6 +162,7 @@ def _classify(dets: Body25Detections, uv, depth, focal, size, acc: _Accumulator,
         acc.candidates[j] += len(cands)
         true = owners[j] >= 0
         acc.true_scores.extend(cands[true, 2].tolist())
+        acc.true[j] += true.sum()
         near = owners[j].copy()
         # False candidates only of joints the truth annotates here (Shelf: no nose, eyes, feet).
         false = ~true & ~np.isin(groups[j], list(other_people)) & known[:, j].any()
@@ -259,6 +262,8 @@ def _summary(acc: _Accumulator) -> dict:
             'candidates_per_person': float(acc.candidates[j] / people),
             'miss_rate': float(acc.missed[j] / acc.annotated[j]) if acc.annotated[j] else None,
             'false_per_person': float(acc.false[j] / annotated_people),
+            'annotated_candidates_per_person': float((acc.true[j] + acc.false[j])
+                                                     / annotated_people),
             'hallucinations_per_person': float(acc.hallucinated[j] / annotated_people),
         }
     annotated = acc.annotated.sum()
@@ -324,3 +329,58 @@ def measure_detections(rig: CameraRig, detections: Sequence[Sequence[Body25Detec
                            'min_group': min_group},
             'pooled': _summary(pooled),
             'per_camera': {cam.name: _summary(acc) for cam, acc in zip(rig.cameras, per_camera)}}
+
+
+# Tolerances of `compare_statistics`: how close a synthetic detection model must come to a
+# record (absolute unless said otherwise). The off-best share is scene-dependent (crowded
+# studios put more people's candidates close together than Shelf does), hence its wide band;
+# the confusion rate at a given distance is what the model reproduces.
+TOLERANCES = {
+    'candidates_per_person': 0.25,       # relative, per annotated joint
+    'miss_rate': 0.03,
+    'false_rate': 0.03,
+    'rows_without_partner': 0.06,
+    'confusion_rate_at_distance': 0.5,   # relative
+    'off_best_nonzero': (0.01, 0.12),    # band of the share of nonzero off-best scores
+    'off_best_median': 0.12,
+}
+
+
+def confusion_rate_at_distance(figures: dict, reference: dict) -> Optional[float]:
+    """Cross-person nonzero rate per distance bin, weighted by the reference's pairs per bin."""
+    mine = figures['cross_person_pairs'].get('by_distance')
+    ref = reference['cross_person_pairs'].get('by_distance')
+    if not mine or not ref:
+        return None
+    pairs, nonzero = np.asarray(mine['pairs'], float), np.asarray(mine['nonzero'], float)
+    weight = np.asarray(ref['pairs'], float) * (pairs > 0)
+    if weight.sum() == 0:
+        return None
+    return float((weight * nonzero / np.maximum(pairs, 1)).sum() / weight.sum())
+
+
+def compare_statistics(figures: dict, reference: dict) -> Dict[str, Tuple[float, float, bool]]:
+    """Key figures of `figures` beside `reference` (pooled figures): name -> (mine, ref, ok)."""
+    out = {}
+    tol = TOLERANCES
+    for name, entry in reference['per_joint'].items():
+        if entry['miss_rate'] is None or figures['per_joint'][name]['miss_rate'] is None:
+            continue
+        mine = figures['per_joint'][name]['annotated_candidates_per_person']
+        ref = entry['annotated_candidates_per_person']
+        out[f'candidates_per_person[{name}]'] = (
+            mine, ref, abs(mine - ref) <= tol['candidates_per_person'] * ref)
+    for name in ('miss_rate', 'false_rate', 'rows_without_partner'):
+        mine, ref = figures[name], reference[name]
+        out[name] = (mine, ref, mine is not None and abs(mine - ref) <= tol[name])
+    ref = confusion_rate_at_distance(reference, reference)
+    mine = confusion_rate_at_distance(figures, reference)
+    out['confusion_rate_at_distance'] = (
+        mine, ref, mine is not None and abs(mine - ref) <= tol['confusion_rate_at_distance'] * ref)
+    low, high = tol['off_best_nonzero']
+    mine, ref = figures['confusion_rate'], reference['confusion_rate']
+    out['off_best_nonzero'] = (mine, ref, mine is not None and low <= mine <= high)
+    mine = figures['off_best']['nonzero'].get('quantiles', [np.nan] * 21)[10]
+    ref = reference['off_best']['nonzero']['quantiles'][10]
+    out['off_best_median'] = (mine, ref, bool(abs(mine - ref) <= tol['off_best_median']))
+    return out

@@ -1,13 +1,14 @@
 """Measure the statistics of BODY_25 detections per camera (`evaluation.detection_statistics`).
 
     detection_statistics [DIR] [--json PATH] [--figure PATH] [--studio SEED]
-                         [--detections MODEL] [--frames N]
+                         [--detections MODEL] [--frames N] [--compare RECORD]
 
 DIR is a recording in the detection layout with ground truth (default: the bundled Shelf, whose
 ground truth covers frames 300-450; it only classifies candidates, nothing is tuned to it).
 `--studio SEED` measures a synthetic studio scene of `tracking_benchmark` instead, with the
 detection model MODEL ('synthetic' or 'shelf_measured'). Prints the pooled figures; `--json`
-writes pooled and per-camera figures with the command, `--figure` histograms.
+writes pooled and per-camera figures with the command, `--figure` histograms, `--compare`
+checks the key figures against a record within `evaluation.detection_statistics.TOLERANCES`.
 """
 import argparse
 import json
@@ -21,7 +22,7 @@ from ..data.detection_layout import load_detection_recording, tracking_truth_fro
 from ..data.detection_model import DETECTION_MODELS
 from ..data.paths import shelf_root
 from ..data.shelf import FIRST_FRAME, load_shelf
-from ..evaluation.detection_statistics import measure_detections, QUANTILES
+from ..evaluation.detection_statistics import compare_statistics, measure_detections, QUANTILES
 
 
 def measure_folder(root) -> dict:
@@ -134,6 +135,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--frames', type=int, default=100, help='frames of --studio')
     parser.add_argument('--json', metavar='PATH')
     parser.add_argument('--figure', metavar='PATH')
+    parser.add_argument('--compare', metavar='RECORD',
+                        help="check the key figures against a record's (e.g. the Shelf one, "
+                             'data/shelf/detection_statistics.json); exit 1 when one is off')
     parser.add_argument('--compare-studio', type=int, metavar='SEED',
                         help='draw a studio scene of --detections beside it in the figure')
     args = parser.parse_args(argv)
@@ -150,6 +154,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f'camera {name}: miss {figures["miss_rate"]:.3f}, false {figures["false_rate"]:.3f}'
               f', off-best nonzero {100 * figures["confusion_rate"]:.1f} %, rows without '
               f'partner {100 * figures["rows_without_partner"]:.1f} %')
+    failed = False
+    if args.compare:
+        with open(args.compare) as handle:
+            reference = json.load(handle)['pooled']
+        print(f'beside {args.compare}:')
+        for name, (mine, ref, ok) in compare_statistics(record['pooled'], reference).items():
+            failed |= not ok
+            print(f'  {name:40s} {mine if mine is not None else float("nan"):7.3f} '
+                  f'{ref:7.3f} {"ok" if ok else "OFF"}')
     if args.json:
         command = 'detection_statistics ' + ' '.join(sys.argv[1:] if argv is None else argv)
         with open(args.json, 'w') as out:
@@ -161,7 +174,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             compare = measure_studio(args.compare_studio, args.detections, args.frames)['pooled']
         write_figure(record['pooled'], args.figure, source, compare)
         print(f'wrote {args.figure}')
-    return 0
+    return 1 if failed else 0
 
 
 if __name__ == '__main__':
