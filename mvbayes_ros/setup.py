@@ -73,6 +73,7 @@ setup(
             'part_network_benchmark = mvbayes_ros.tools.part_network_benchmark:main',
             'part_fields = mvbayes_ros.ros.part_fields_node:main',
             'part_fields_bandwidth = mvbayes_ros.tools.part_fields_bandwidth:main',
+            'detection_statistics = mvbayes_ros.tools.detection_statistics:main',
         ],
     },
 )

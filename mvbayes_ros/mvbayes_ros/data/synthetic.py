@@ -246,17 +246,21 @@ def campus_rig(calibration=None) -> CameraRig:
 
 
 def make_campus_scene(num_people: int = 3, num_frames: int = 200, seed: int = 0,
-                      calibration=None, **render_options) -> 'SyntheticScene':
+                      calibration=None, detection_model: str = 'synthetic',
+                      **render_options) -> 'SyntheticScene':
     """Synthetic people (held-out S11 clips) in front of the real Campus cameras.
 
     People walk on the floor region all three cameras see (`shared_floor_box`, about 5.6 x
     5.6 m), present throughout, with detector-like noise and occlusion between people
     (`NoiseConfig.realistic`). `render_options`: SceneConfig's stride, sigma_px,
-    paf_half_width_px. Clearly synthetic: for tests and demos, not a Campus result.
+    paf_half_width_px. `detection_model` 'shelf_measured': detections with the real Shelf
+    statistics (`data.detection_model`). Clearly synthetic: for tests and demos, not a Campus
+    result.
     """
     rig = campus_rig(calibration)
     config = SceneConfig(num_people=num_people, num_frames=num_frames,
                          volume=shared_floor_box(rig), noise=NoiseConfig.realistic(),
+                         detection_model=detection_model,
                          **{k: v for k, v in render_options.items() if v is not None})
     return SyntheticScene(rig, config, seed=seed)
 

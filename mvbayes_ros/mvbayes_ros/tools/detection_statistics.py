@@ -172,7 +172,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         compare = None
         if args.compare_studio is not None:
             compare = measure_studio(args.compare_studio, args.detections, args.frames)['pooled']
-        write_figure(record['pooled'], args.figure, source, compare)
+        title = source if compare is None else (
+            f'{source} (filled) vs synthetic studio seed {args.compare_studio}, '
+            f'{args.detections} detections (outlines)')
+        write_figure(record['pooled'], args.figure, title, compare)
         print(f'wrote {args.figure}')
     return 1 if failed else 0
 
