@@ -1,9 +1,6 @@
 """Detection statistics: the measurement, and synthetic 'shelf_measured' detections vs Shelf."""
 import json
 
-import numpy as np
-import pytest
-
 from mvbayes_ros.core.skeleton import JOINT_INDEX
 from mvbayes_ros.data.body25 import B25, BODY25_LIMBS, Body25Detections, NUM_BODY25_JOINTS
 from mvbayes_ros.data.detection_layout import load_detection_recording
@@ -11,10 +8,12 @@ from mvbayes_ros.data.detection_model import shelf_record_path
 from mvbayes_ros.data.synthetic import make_ring_rig, write_detection_layout
 from mvbayes_ros.evaluation.detection_statistics import compare_statistics, measure_detections
 from mvbayes_ros.tools.tracking_benchmark import make_scene
+import numpy as np
+import pytest
 
 
 def _one_image(rig, person):
-    """Detections of one camera: the person's right shoulder and elbow plus extras."""
+    """Return the detections of one camera: the person's right shoulder and elbow plus extras."""
     uv, _ = rig.project(person)
     shoulder = uv[0, 0, JOINT_INDEX['right_shoulder']]
     elbow = uv[0, 0, JOINT_INDEX['right_elbow']]

@@ -19,8 +19,9 @@ their owners) into detections with those statistics, drawn from the record's dis
   just missed as recorded: displaced detections) and their scores;
 - limb scores per pair class: the same person's true pair (0 at the missing-limb rate), true
   candidates of two people (cross-person confusions, at the recorded rate for their distance
-  over the limb's length in the image: confusions come where people overlap), a false candidate with the person it
-  lies beside, two false candidates beside one person, a false candidate with anyone else.
+  over the limb's length in the image: confusions come where people overlap), a false
+  candidate with the person it lies beside, two false candidates beside one person, a false
+  candidate with anyone else.
 
 Joints the ground truth of Shelf does not annotate (nose, neck) take the annotated joints'
 mean rates; eyes, ears and feet stay empty, as in the scenes' plain detections.
@@ -186,5 +187,6 @@ def _cached_model(path: str) -> MeasuredDetectionModel:
 def check_detection_model(name: str) -> str:
     """Return `name` if it is a known detection model, else raise a ValueError naming them."""
     if name not in DETECTION_MODELS:
-        raise ValueError(f'unknown detection model {name!r} (known: {", ".join(DETECTION_MODELS)})')
+        raise ValueError(f'unknown detection model {name!r} '
+                         f'(known: {", ".join(DETECTION_MODELS)})')
     return name

@@ -16,10 +16,11 @@ a test can compare the two. Ground truth is used only to *classify* candidates:
   a person and left out of the false-candidate figures (`unannotated_people` counts them).
 
 Limb figures without ground truth, over the limbs between joints of the 14-joint model and
-MidHip (what synthetic scenes emit; `all_limbs`: the same over all 26 BODY_25 limbs): a *row* is a candidate of a limb's
-first joint with the scores to the candidates of its second; its best partner is the highest
-score; `off_best` are the scores to every other candidate of rows that have a partner (how many
-are exactly 0 and how the rest are distributed: cross-person confusions); rows whose scores
+MidHip (what synthetic scenes emit; `all_limbs`: the same over all 26 BODY_25 limbs): a *row*
+is a candidate of a limb's first joint with the scores to the candidates of its second; its
+best partner is the highest score; `off_best` are the scores to every other candidate of rows
+that have a partner (how many are exactly 0 and how the rest are distributed: cross-person
+confusions); rows whose scores
 are all 0 (or whose second joint has no candidate) have no partner. With ground truth, on the
 limbs whose two joints are annotated: scores of true pairs (the same person's true candidates;
 a 0 is a *missing limb*), of cross-person pairs (also per bin of their image distance over the

@@ -12,8 +12,8 @@ checks the key figures against a record within `evaluation.detection_statistics.
 """
 import argparse
 import json
-import sys
 from pathlib import Path
+import sys
 from typing import Optional, Sequence
 
 import numpy as np
@@ -60,7 +60,7 @@ def measure_studio(seed: int, detection_model: str, num_frames: int = 100,
 
 
 def summary_lines(figures: dict) -> str:
-    """A few lines of the key figures."""
+    """Return a few lines of the key figures."""
     off = figures['off_best']
     q = off['nonzero'].get('quantiles', [np.nan] * len(QUANTILES))
     return '\n'.join([
