@@ -82,3 +82,8 @@ def test_plain_synthetic_detections_lack_the_confusions(tmp_path, shelf_record):
     checks = compare_statistics(figures, shelf_record)
     assert not checks['confusion_rate_at_distance'][2]
     assert not checks['off_best_nonzero'][2]
+
+
+def test_unknown_detection_model_is_refused():
+    with pytest.raises(ValueError, match='unknown detection model'):
+        make_scene(num_people=1, num_frames=5, detection_model='openpose')
