@@ -79,6 +79,7 @@ setup(
             'part_fields = mvbayes_ros.ros.startup:part_fields_main',
             'part_fields_bandwidth = mvbayes_ros.tools.part_fields_bandwidth:main',
             'soak_benchmark = mvbayes_ros.tools.soak_benchmark:main',
+            'detection_statistics = mvbayes_ros.tools.detection_statistics:main',
         ],
     },
 )
