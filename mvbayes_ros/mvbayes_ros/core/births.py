@@ -25,17 +25,20 @@ def initialise(obs, tracks: List[Track], config: TrackerConfig, initialiser, sub
     """Start (or restart) the tracks of the people the maps show beyond `tracks`.
 
     `start_track(candidate, reuse)` builds a track from a candidate pose: a new one when
-    `reuse` is None, else `reuse` restarted in place; it returns the track.
+    `reuse` is None, else `reuse` restarted in place; it returns the track. Returns the
+    number of candidates found over all rounds (for timing reports).
     """
     removed = [t.samples for t in tracks]   # people already explained
     peaks_only = hasattr(subtractor, 'suppress_peaks')
     conf = obs.conf
     if removed and not peaks_only:
         conf = subtract(obs, conf, removed, subtractor)
+    found = 0
     for _ in range(config.max_new_tracks):
         track = None
         candidates = find_candidates(obs, conf, removed if peaks_only else [], config,
                                      initialiser, subtractor)
+        found += len(candidates)
         for candidate in candidates:
             near = nearest_track(candidate, tracks, config.pose_distance_threshold)
             if near is None:
@@ -47,10 +50,11 @@ def initialise(obs, tracks: List[Track], config: TrackerConfig, initialiser, sub
                 track = start_track(candidate, near)
                 break
         if track is None:
-            return
+            return found
         removed.append(track.samples)
         if not peaks_only:
             conf = subtract(obs, conf, [track.samples], subtractor)
+    return found
 
 
 def find_candidates(obs, conf, removed, config: TrackerConfig, initialiser, subtractor):

@@ -60,6 +60,7 @@ class Tracker:
         self.ended_track_ids: List[int] = []
         self.rejected_cameras = {}   # camera index -> (reason, message), last step
         self.last_stage_ms = {}
+        self.last_counts = {}      # 'candidates': initialisation candidates, last step
         self.frame_count = 0
         self._next_id = 0
 
@@ -87,6 +88,7 @@ class Tracker:
         if not cfg.tracking:
             self.reset()
         frame, self.rejected_cameras = reject_implausible(frame, cfg)
+        timer.lap('field_checks')
         obs = FrameObservation(frame, self.torch_rig, self.device, cfg.paf_samples, cfg.eps)
         timer.lap('observe')
         if self.tracks and frame.present.any():
@@ -101,12 +103,14 @@ class Tracker:
             self._estimate(obs, self.tracks)
             self._manage_tracks()
             timer.lap('estimate')
+        candidates = 0
         if frame.present.any():
-            initialise(obs, self.tracks, cfg, self.initialiser, self.subtractor, self.rig,
+            candidates = initialise(obs, self.tracks, cfg, self.initialiser, self.subtractor, self.rig,
                        lambda candidate, reuse: self._start_track(obs, candidate, reuse))
         timer.lap('initialise')
         self.frame_count += 1
         self.last_stage_ms = timer.stages
+        self.last_counts = {'candidates': candidates}
         return [track.report(cfg) for track in self.tracks]
 
     def _predict(self):

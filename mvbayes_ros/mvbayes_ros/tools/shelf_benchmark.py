@@ -94,6 +94,7 @@ class RunResult:
     wall_seconds: float
     extra: Dict[str, float] = field(default_factory=dict)
     mot: object = None               # evaluation.mot.TrackingReport, or None
+    timings: object = None           # in-process: tools.stage_timing.StageTimings
 
 
 # -- parameters -------------------------------------------------------------------------------
@@ -396,7 +397,9 @@ def run_in_process(dataset, inputs, out: Path, seed: int, params: dict, args) ->
     scored against `args.benchmark`.
     """
     from ..core.build import build_tracker
+    from .stage_timing import StageTimings
     tracker = build_tracker(dataset.rig, dict(params, seed=seed))
+    timings = StageTimings()
     began = time.monotonic()
     latencies = []
     with open(out, 'w') as handle:
@@ -404,8 +407,11 @@ def run_in_process(dataset, inputs, out: Path, seed: int, params: dict, args) ->
             start = time.perf_counter()
             estimates = tracker.step(frame_fields)
             latencies.append(time.perf_counter() - start)
+            timings.add(tracker, 1000.0 * latencies[-1])
             write_record(handle, frame, stamp, estimates)
-    return _finish_run(seed, out, np.array(latencies), time.monotonic() - began, args)
+    result = _finish_run(seed, out, np.array(latencies), time.monotonic() - began, args)
+    result.timings = timings
+    return result
 
 
 # -- ablations --------------------------------------------------------------------------------
@@ -593,6 +599,10 @@ def build_parser():
     parser.add_argument('--figure', help='write the picture here (PNG)')
     parser.add_argument('--summary', help='write a JSON summary here')
     parser.add_argument('--in-process', action='store_true', help='core tracker, no ROS')
+    parser.add_argument('--timing', metavar='JSON',
+                        help='in-process: print per-stage milliseconds per frame (median, '
+                        'p95, mean, share) and write them, with every frame, to this JSON '
+                        '(tools.stage_timing; docs/speed.md)')
     parser.add_argument('--bag', default=None,
                         help='bag folder, built if missing (default: out/shelf_bag for Shelf, '
                         'else <output>.bag)')
@@ -674,6 +684,9 @@ def main(argv=None) -> int:
         for path in args.params_file:
             if not Path(path).is_file():
                 raise ValueError(f'--params-file {path}: no such file')
+        if args.timing and not args.in_process:
+            raise ValueError('--timing needs --in-process (node mode: the latency line and '
+                             "the node's diagnostics)")
         dataset = load_benchmark_dataset(args)
         run_params = dict(params)
         if args.in_process:  # what the node would read from the dataset's and the user's files
@@ -740,6 +753,8 @@ def main(argv=None) -> int:
     print(f'\nruns ({mode}; frames {first}..{last}):')
     print(summary_table(results, dataset.actor_label))
     print(latency_line(results))
+    if args.timing:
+        write_timing(args, results, mode, run_params, argv)
     if dataset.reference:
         print(dataset.reference)
     if args.summary:
@@ -753,6 +768,23 @@ def main(argv=None) -> int:
     if args.check:
         return check_goal(args, results, mode, params, dataset)
     return 0
+
+
+def write_timing(args, results, mode, params, argv):
+    """Print the first run's per-stage table and write every run's timings to --timing."""
+    import torch
+    print(f'\nper-stage milliseconds per frame (first run, torch threads '
+          f'{torch.get_num_threads()}):')
+    print(results[0].timings.table())
+    runs = [dict(seed=r.seed, summary=r.timings.summary(), per_frame=r.timings.frames)
+            for r in results]
+    record = {'command': 'shelf_benchmark ' + ' '.join(sys.argv[1:] if argv is None else argv),
+              'mode': mode, 'params': params, 'torch_threads': torch.get_num_threads(),
+              'frames': [args.benchmark.frames[0], args.benchmark.frames[-1]],
+              'summary': results[0].timings.summary(), 'runs': runs}
+    Path(args.timing).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.timing).write_text(json.dumps(record, indent=1))
+    print(f'timing: {args.timing}')
 
 
 def check_goal(args, results, mode, params, dataset) -> int:
