@@ -20,7 +20,7 @@ from typing import Dict, Optional, Tuple
 import numpy as np
 import torch
 
-from .initialisation import max_3x3
+from .local_maxima import cells_above, local_maxima
 
 MIN_STRIDE = 1.0
 """Image pixels per field cell at least: a field finer than the image holds nothing more."""
@@ -92,12 +92,15 @@ def map_statistics(conf: torch.Tensor, threshold: float):
     The share of cells above threshold, the mean number of local maxima above threshold per
     joint map, the value range (max - min) and the maximum.
     """
-    c = conf.shape[0]
-    above = conf > threshold
-    peaks = (above & (conf >= max_3x3(conf))).sum((2, 3)).float()
+    c, j = conf.shape[:2]
+    above = cells_above(conf, threshold)
+    cam, joint, _, _ = local_maxima(conf, threshold, above)
+    peaks = torch.bincount(cam * j + joint, minlength=c * j).reshape(c, j).float()
     flat = conf.reshape(c, -1)
     high = flat.amax(1)
-    return above.reshape(c, -1).float().mean(1), peaks.mean(1), high - flat.amin(1), high
+    cells = flat.shape[1]
+    share = torch.bincount(above // cells, minlength=c).float() / cells
+    return share, peaks.mean(1), high - flat.amin(1), high
 
 
 def implausible_cameras(conf, present, threshold: float, max_active_fraction: float,

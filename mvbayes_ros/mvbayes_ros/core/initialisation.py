@@ -17,8 +17,9 @@ import torch
 import torch.nn.functional as F
 
 from .cameras import CameraRig
-from .caps import strongest_cells, strongest_rows
+from .caps import strongest_rows
 from .generation import complete_with_template
+from .local_maxima import max_3x3, strongest_local_maxima  # noqa: F401 (max_3x3: API)
 from .observation import FrameObservation
 from .skeleton import LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
 from .triangulation import epipolar_distance, reprojection_error, triangulate_dlt
@@ -42,18 +43,20 @@ def find_peaks(conf: torch.Tensor, stride: torch.Tensor, threshold: float,
     `max_per_map` peaks per camera and joint (the strongest; 0: all): a saturated or noisy
     map is all peaks, and everything downstream grows with their number.
     """
-    # The 3x3 maximum over the whole maps costs one map's memory whatever the input, where
-    # gathering the neighbourhood of every cell above threshold costs nine times that count.
-    is_peak = (conf > threshold) & (conf >= max_3x3(conf))
-    cam, joint, row, col = strongest_cells(is_peak, conf, max_per_map)
+    cam, joint, row, col = strongest_local_maxima(conf, threshold, max_per_map)
     if len(cam) == 0:
         return np.zeros((0, 5))
     score = conf[cam, joint, row, col]
-    padded = F.pad(conf, (1, 1, 1, 1))
     offsets = torch.tensor([-1, 0, 1], device=conf.device)
-    rows = row[:, None, None] + 1 + offsets[None, :, None]
-    cols = col[:, None, None] + 1 + offsets[None, None, :]
-    patch = padded[cam[:, None, None], joint[:, None, None], rows, cols]  # (P, 3, 3)
+    rows = row[:, None, None] + offsets[None, :, None]
+    cols = col[:, None, None] + offsets[None, None, :]
+    # Cells outside the map count as zero (as a zero-padded copy of the maps would, without
+    # copying them).
+    h, w = conf.shape[2:]
+    inside = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
+    patch = conf[cam[:, None, None], joint[:, None, None], rows.clamp(0, h - 1),
+                 cols.clamp(0, w - 1)]
+    patch = torch.where(inside, patch, torch.zeros((), dtype=conf.dtype))   # (P, 3, 3)
     total = patch.sum((1, 2)).clamp(min=1e-9)
     d_row = (patch.sum(2) * offsets).sum(1) / total
     d_col = (patch.sum(1) * offsets).sum(1) / total
@@ -63,16 +66,21 @@ def find_peaks(conf: torch.Tensor, stride: torch.Tensor, threshold: float,
     return torch.stack([cam.float(), joint.float(), u, v, score], 1).cpu().numpy()
 
 
-def max_3x3(maps: torch.Tensor) -> torch.Tensor:
-    """Return the maximum over every cell's 3x3 neighbourhood of (..., H, W) maps.
+def frame_peaks(obs: FrameObservation, conf: torch.Tensor, threshold: float,
+                max_per_map: int = 0) -> np.ndarray:
+    """`find_peaks` of `conf`; of the frame's own maps (`obs.conf`) only once per frame.
 
-    Shifted element-wise maxima, separably: 35x faster on the CPU than max_pool2d over
-    one-channel planes (2 against 69 ms for Shelf's 5 x 14 maps of 97 x 129).
+    Proposals and every initialisation round look for the peaks of the same maps (the
+    analytic subtractor works on peaks). The rows are shared: callers must not change them
+    in place (they select or copy).
     """
-    padded = F.pad(maps, (1, 1, 1, 1), value=-math.inf)
-    rows = torch.maximum(torch.maximum(padded[..., :-2, :], padded[..., 1:-1, :]),
-                         padded[..., 2:, :])
-    return torch.maximum(torch.maximum(rows[..., :-2], rows[..., 1:-1]), rows[..., 2:])
+    if conf is not obs.conf:
+        return find_peaks(conf, obs.stride, threshold, max_per_map)
+    key = ('peaks', float(threshold), int(max_per_map))
+    if key not in obs.derived:
+        peaks = find_peaks(conf, obs.stride, threshold, max_per_map)
+        obs.derived[key] = peaks
+    return obs.derived[key]
 
 
 class PoseInitialiser:
@@ -91,8 +99,8 @@ class PoseInitialiser:
         `peak_filter(peaks) -> peaks` removes peaks of tracked people when the subtraction
         works on peaks rather than maps.
         """
-        peaks = find_peaks(conf, obs.stride, self.config.peak_threshold,
-                           self.config.max_peaks_per_map)
+        peaks = frame_peaks(obs, conf, self.config.peak_threshold,
+                            self.config.max_peaks_per_map)
         if peak_filter is not None:
             peaks = peak_filter(peaks)
         points = self.triangulate(peaks, obs.present)

@@ -93,6 +93,7 @@ class FrameObservation:
         self.limb_to = _LIMB_TO.to(device)
         self._grid_projection = None
         self._log_conf = None
+        self.derived = {}   # per-frame results computed from the maps once (frame_peaks)
 
     def to_grid(self, uv: torch.Tensor) -> torch.Tensor:
         """Pixels (C, ..., 2) -> grid_sample coordinates; NaN -> far outside."""

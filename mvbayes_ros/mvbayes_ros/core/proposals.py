@@ -22,7 +22,7 @@ track's own limb lengths in refinement settle it).
 import numpy as np
 import torch
 
-from .initialisation import find_peaks
+from .initialisation import frame_peaks
 from .scoring import seen_twice
 from .skeleton import LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
 
@@ -58,7 +58,7 @@ def propose_joints(obs, samples: torch.Tensor, tracks, config, initialiser, rig,
         return samples
     present = int(obs.present.sum())
     min_pairs = min(cfg.proposal_min_pairs, present * (present - 1) // 2)
-    peaks = find_peaks(obs.conf, obs.stride, cfg.peak_threshold, cfg.max_peaks_per_map)
+    peaks = frame_peaks(obs, obs.conf, cfg.peak_threshold, cfg.max_peaks_per_map)
     # Only the joint types some track wants: most frames need a few, or none.
     peaks = peaks[np.isin(peaks[:, 1].astype(int), np.flatnonzero(wanted.any(0)))]
     points = []
