@@ -1,10 +1,11 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """The sparse local maxima and the shared per-frame peaks give exactly the dense results."""
+from mvbayes_ros.core.caps import strongest_cells
+from mvbayes_ros.core.local_maxima import local_maxima, max_3x3, strongest_local_maxima
 import numpy as np
 import pytest
 import torch
-
-from mvbayes_ros.core.caps import strongest_cells
-from mvbayes_ros.core.local_maxima import local_maxima, max_3x3, strongest_local_maxima
 
 
 def dense_maxima(conf, threshold):

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Regression guard: the per-frame cost of a fixed scene against the committed reference.
 
 The cost is a ratio to a numpy workload timed in the same run (tools/cost_guard), so a

@@ -14,7 +14,6 @@ import math
 import numpy as np
 from scipy.cluster.hierarchy import fcluster, linkage
 import torch
-import torch.nn.functional as F
 
 from .cameras import CameraRig
 from .caps import strongest_rows

@@ -1,3 +1,5 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
 """Local maxima of confidence maps above a threshold: the cells peak finding starts from.
 
 A cell is a maximum when it is above the threshold and not below any of its 8 neighbours

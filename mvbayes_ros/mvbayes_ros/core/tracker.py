@@ -60,7 +60,7 @@ class Tracker:
         self.ended_track_ids: List[int] = []
         self.rejected_cameras = {}   # camera index -> (reason, message), last step
         self.last_stage_ms = {}
-        self.last_counts = {}      # 'candidates': initialisation candidates, last step
+        self.last_counts = {}      # last step: initialisation candidates, the maps' peaks
         self.frame_count = 0
         self._next_id = 0
 
@@ -105,12 +105,14 @@ class Tracker:
             timer.lap('estimate')
         candidates = 0
         if frame.present.any():
-            candidates = initialise(obs, self.tracks, cfg, self.initialiser, self.subtractor, self.rig,
-                       lambda candidate, reuse: self._start_track(obs, candidate, reuse))
+            candidates = initialise(
+                obs, self.tracks, cfg, self.initialiser, self.subtractor, self.rig,
+                lambda candidate, reuse: self._start_track(obs, candidate, reuse))
         timer.lap('initialise')
         self.frame_count += 1
         self.last_stage_ms = timer.stages
-        self.last_counts = {'candidates': candidates}
+        peaks = [len(v) for k, v in obs.derived.items() if k[0] == 'peaks']
+        self.last_counts = {'candidates': candidates, 'peaks': peaks[0] if peaks else 0}
         return [track.report(cfg) for track in self.tracks]
 
     def _predict(self):

@@ -31,7 +31,7 @@ PEOPLE, CAMERAS, FRAMES, WARMUP = 2, 3, 12, 4
 
 
 def numpy_workload(data: np.ndarray):
-    """A fixed mix of large array passes and small calls (a few milliseconds)."""
+    """Run a fixed mix of large array passes and small calls (a few milliseconds)."""
     total = 0.0
     for _ in range(2):
         total += float(np.sort(data)[::997].sum())
@@ -44,7 +44,7 @@ def numpy_workload(data: np.ndarray):
 
 
 def scene_frames():
-    """The fixed scene's part fields, rendered once (outside any timed window)."""
+    """Return the rig and the fixed scene's part fields, rendered once (outside any timing)."""
     from .speed_benchmark import make_scene
     rig, scene = make_scene(PEOPLE, CAMERAS, FRAMES, seed=0)
     return rig, [scene.frame(i).fields for i in range(FRAMES)]

@@ -776,7 +776,7 @@ def write_timing(args, results, mode, params, argv):
     print(f'\nper-stage milliseconds per frame (first run, torch threads '
           f'{torch.get_num_threads()}):')
     print(results[0].timings.table())
-    runs = [dict(seed=r.seed, summary=r.timings.summary(), per_frame=r.timings.frames)
+    runs = [{'seed': r.seed, 'summary': r.timings.summary(), 'per_frame': r.timings.frames}
             for r in results]
     record = {'command': 'shelf_benchmark ' + ' '.join(sys.argv[1:] if argv is None else argv),
               'mode': mode, 'params': params, 'torch_threads': torch.get_num_threads(),

@@ -2,11 +2,11 @@
 # SPDX-License-Identifier: MIT
 """Per-stage timing of a tracker run: `shelf_benchmark --timing FILE` (docs/speed.md).
 
-After every `Tracker.step` the recorder takes the tracker's `last_stage_ms` (field checks,
-observe, predict, resample, refine, propose, estimate, initialise), the step's own wall
-time, the number of live tracks and the number of initialisation candidates. The summary
-gives median, p95 and mean per stage and per frame, and the share of the frame each stage
-takes (by mean), so that the biggest stage is the one to work on.
+After every `Tracker.step` the recorder takes the tracker's `last_stage_ms` (field
+checks, observe, predict, resample, refine, propose, estimate, initialise), the step's wall
+time, the number of live tracks, of initialisation candidates and of peaks in the frame's
+maps. The summary gives median, p95 and mean per stage and per frame, and the share of the
+frame each stage takes (by mean), so that the biggest stage is the one to work on.
 """
 import json
 from pathlib import Path
@@ -52,7 +52,7 @@ class StageTimings:
             values = [row['stages'].get(name, 0.0) for row in self.frames]
             stages[name] = dict(stats(values), share=float(np.sum(values)) / total)
         counts = {}
-        for key in ('tracks', 'candidates'):
+        for key in ('tracks', 'candidates', 'peaks'):
             values = [row[key] for row in self.frames if key in row]
             if values:
                 counts[key] = {'mean': float(np.mean(values)), 'max': int(np.max(values))}
