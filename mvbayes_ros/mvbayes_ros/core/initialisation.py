@@ -121,6 +121,7 @@ class PoseInitialiser:
         for c in np.unique(cams):
             mask = cams == c
             undistorted[mask] = self.rig.undistort_pixels(c, peaks[mask, 2:4])
+        matches = []                     # (a, b, ia, ib) of every pair with matches
         for (a, b), fundamental in self.fundamentals.items():
             if not (present[a] and present[b]):
                 continue
@@ -132,10 +133,21 @@ class PoseInitialiser:
             pa, pb = np.nonzero(same_joint & (dist < cfg.epipolar_threshold_px))
             if len(pa) == 0:
                 continue
-            ia, ib = ia[pa], ib[pb]
-            proj_a = self.rig.projection_matrices[a]
-            proj_b = self.rig.projection_matrices[b]
-            xyz, _ = triangulate_dlt(proj_a, proj_b, undistorted[ia], undistorted[ib])
+            matches.append((a, b, ia[pa], ib[pb]))
+        if not matches:
+            return [np.zeros((0, 4)) for _ in range(NUM_JOINTS)]
+        # One DLT for the matches of all pairs: each point's SVD is its own, so the result
+        # is the per-pair one, without a batch of small numpy calls per pair.
+        projections = self.rig.projection_matrices
+        counts = [len(ia) for _, _, ia, _ in matches]
+        all_a = np.concatenate([ia for _, _, ia, _ in matches])
+        all_b = np.concatenate([ib for _, _, _, ib in matches])
+        xyz_all, _ = triangulate_dlt(
+            np.repeat(np.stack([projections[a] for a, _, _, _ in matches]), counts, axis=0),
+            np.repeat(np.stack([projections[b] for _, b, _, _ in matches]), counts, axis=0),
+            undistorted[all_a], undistorted[all_b])
+        for (a, b, ia, ib), xyz in zip(matches, np.split(xyz_all, np.cumsum(counts)[:-1])):
+            proj_a, proj_b = projections[a], projections[b]
             err = np.maximum(reprojection_error(proj_a, xyz, undistorted[ia]),
                              reprojection_error(proj_b, xyz, undistorted[ib]))
             ok = np.isfinite(xyz).all(1) & (err < cfg.reprojection_threshold_px)
