@@ -62,6 +62,7 @@ class Tracker:
         self.ended_track_ids: List[int] = []
         self.rejected_cameras = {}   # camera index -> (reason, message), last step
         self.last_stage_ms = {}
+        self.last_counts = {}      # last step: initialisation candidates, the maps' peaks
         self.frame_count = 0
         self._next_id = 0
 
@@ -89,6 +90,7 @@ class Tracker:
         if not cfg.tracking:
             self.reset()
         frame, self.rejected_cameras = reject_implausible(frame, cfg)
+        timer.lap('field_checks')
         obs = FrameObservation(frame, self.torch_rig, self.device, cfg.paf_samples, cfg.eps)
         timer.lap('observe')
         if self.tracks and frame.present.any():
@@ -103,12 +105,16 @@ class Tracker:
             self._estimate(obs, self.tracks)
             self._manage_tracks()
             timer.lap('estimate')
+        candidates = 0
         if frame.present.any():
-            initialise(obs, self.tracks, cfg, self.initialiser, self.subtractor, self.rig,
-                       lambda candidate, reuse: self._start_track(obs, candidate, reuse))
+            candidates = initialise(
+                obs, self.tracks, cfg, self.initialiser, self.subtractor, self.rig,
+                lambda candidate, reuse: self._start_track(obs, candidate, reuse))
         timer.lap('initialise')
         self.frame_count += 1
         self.last_stage_ms = timer.stages
+        peaks = [len(v) for k, v in obs.derived.items() if k[0] == 'peaks']
+        self.last_counts = {'candidates': candidates, 'peaks': peaks[0] if peaks else 0}
         return [track.report(cfg) for track in self.tracks]
 
     def _predict(self):
