@@ -306,6 +306,10 @@ def record_status(path: Path) -> str:
         commits = ' + '.join(c[:10] for c in record['git_commit'].split())
         return (f'regenerated {record["date"][:10]} at {commits}{dirty} '
                 f'(`{record["regenerated_by"]}`)')
+    if isinstance(record, dict) and record.get('command'):
+        date = f' {record["date"][:10]}' if record.get('date') else ''
+        return (f'made{date} by its own tool, not by this one (the command is in the record): '
+                f'`{record["command"][:80]}`')
     return "NOT re-measured: an earlier release's record (no provenance), kept as it was"
 
 
@@ -322,7 +326,7 @@ def index_text() -> str:
     for name in sorted(set(files) | set(by_file)):
         spec = by_file.get(name)
         label = f'`--only {spec.name}`: {spec.what}' if spec else \
-            "historical (no regeneration command; an earlier release's measurement)"
+            'no regeneration command here (see its status)'
         status = record_status(RECORDS_DIR / name) if name in files else 'not measured yet'
         lines.append(f'| [{name}]({name}) | {label} | {status} |')
     return '\n'.join(lines) + '\n'
