@@ -308,8 +308,8 @@ def record_status(path: Path) -> str:
                 f'(`{record["regenerated_by"]}`)')
     if isinstance(record, dict) and record.get('command'):
         date = f' {record["date"][:10]}' if record.get('date') else ''
-        return (f'made{date} by its own tool, not by this one (the command is in the record): '
-                f'`{record["command"][:80]}`')
+        tool = record['command'].split()[0]
+        return f'made{date} by {tool} itself, not by this tool (the command is in the record)'
     return "NOT re-measured: an earlier release's record (no provenance), kept as it was"
 
 

@@ -36,8 +36,8 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from . import benchmark_datasets as datasets
-from .cli_params import add_param_argument
 from .benchmark_datasets import config_dir
+from .cli_params import add_param_argument
 from .shelf_benchmark import (_child_env, _stop, _tail, dds_profile_env, node_parameter_args,
                               parse_param, write_dataset_parameters)
 from ..data import bags
