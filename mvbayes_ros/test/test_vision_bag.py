@@ -9,30 +9,20 @@ node's output, so every frame is tracked whatever the machine's speed; the node 
 people with stable IDs through the 2D network path. The node subscribes reliable: best-effort
 Fast DDS drops many of these 230 KB images (fragmented samples) on a loaded machine.
 """
-import json
-import os
-from pathlib import Path
-import subprocess
-import sys
-import time
 
 import pytest
 
 pytest.importorskip('mvbayes_msgs.msg', reason='mvbayes_msgs is not built or not sourced '
                     '(bash scripts/setup.sh && source scripts/env.sh)')
 
-from mvbayes_msgs.msg import TrackedSkeleton, TrackedSkeletonArray  # noqa: E402, I100
+from mvbayes_msgs.msg import TrackedSkeleton  # noqa: E402, I100
 from mvbayes_ros.core.fields import PartFields  # noqa: E402
 from mvbayes_ros.data.bags import camera_namespace, make_typestore, MessageFactory  # noqa
 from mvbayes_ros.data.synthetic import make_ring_rig, SceneConfig, SyntheticScene  # noqa
 from mvbayes_ros.vision import field_codec  # noqa: E402
+from image_bag_run import track_image_bag, write_calibration  # noqa: E402, I100
 import numpy as np  # noqa: E402
-import rclpy  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 
-PACKAGE_SOURCE_DIR = Path(__file__).resolve().parent.parent
 NUM_FRAMES = 16
 FPS = 25.0
 IMAGE_SIZE = (320, 240)
@@ -73,62 +63,11 @@ def test_image_bag_is_tracked_end_to_end(tmp_path):
     frames = [scene.frame(k) for k in range(NUM_FRAMES)]
     bag = tmp_path / 'images'
     write_image_bag(rig, frames, bag)
-    calibration = tmp_path / 'calibration.json'
-    calibration.write_text(json.dumps({c.name: {
-        'K': c.K.ravel().tolist(), 'RT': np.hstack([c.R, c.t[:, None]]).ravel().tolist(),
-        'imgSize': [c.width, c.height]} for c in rig.cameras}))
+    calibration = write_calibration(rig, tmp_path / 'calibration.json')
     model = field_codec.write_decoder(tmp_path / 'codec.onnx', IMAGE_SIZE[0])
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(PACKAGE_SOURCE_DIR)] + [p for p in [os.environ.get('PYTHONPATH')] if p]))
-    node = subprocess.Popen(
-        [sys.executable, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
-         '-p', f"cameras:=[{', '.join(repr(c.name) for c in rig.cameras)}]",
-         '-p', f'calibration_file:={calibration}', '-p', 'input_mode:=images',
-         '-p', f'part_network_model_path:={model}', '-p', 'sync_max_delay:=0.5',
-         '-p', 'qos_reliability:=reliable', '-p', 'qos_depth:=20',
-         '-p', 'tracker.num_samples:=100', '-p', 'tracker.refine_samples:=20',
-         '-p', 'motion_model:=constant_velocity', '-p', 'pose_generator:=gaussian',
-         '-p', 'num_threads:=1'],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    listener = Node('mvbayes_test_bag_listener', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(listener)
-    received = []
-    listener.create_subscription(TrackedSkeletonArray, '/skeletons', received.append,
-                                 QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
-    replay = None
-    try:
-        deadline = time.monotonic() + 30
-        while listener.count_publishers('/skeletons') == 0:
-            assert node.poll() is None, 'node exited: ' + node.communicate()[0][-3000:]
-            assert time.monotonic() < deadline, 'tracker node not discovered in time'
-            executor.spin_once(timeout_sec=0.1)
-        end = time.monotonic() + 0.5
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-        replay = subprocess.Popen(
-            [sys.executable, '-m', 'mvbayes_ros.ros.replay', str(bag), '--rate', '5',
-             '--wait-for-subscribers', '1', '--wait-topics', '*/image_raw',
-             '--wait-timeout', '30', '--delay', '1.0', '--step-topic', '/skeletons',
-             '--step-timeout', '10'],
-            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        deadline = time.monotonic() + 50
-        while replay.poll() is None and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        end = time.monotonic() + 1.0
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-        assert replay.poll() == 0, replay.communicate()[0][-3000:]
-    finally:
-        for process in (replay, node):
-            if process is not None and process.poll() is None:
-                process.terminate()
-        node_output = node.communicate(timeout=15)[0]
-        executor.shutdown()
-        listener.destroy_node()
-        rclpy.shutdown(context=context)
+    received, node_output = track_image_bag(
+        bag, rig, calibration, [f'part_network_model_path:={model}', 'sync_max_delay:=0.5'],
+        'mvbayes_test_bag_listener')
     stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in received]
     assert len(received) >= NUM_FRAMES - 1, (stamps, node_output[-3000:])
     late = [m for m in received if m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 > 0.3]

@@ -12,31 +12,21 @@ hand-checked joints in 3D. With four joints a person scores far less (Eq. 7) tha
 body, so the track start and kill thresholds are lowered. `replay` plays the bag in lock step
 with the node's output. Skips when the MoveNet model is not installed.
 """
-import json
-import os
-from pathlib import Path
-import subprocess
-import sys
-import time
 
 import pytest
 
 pytest.importorskip('mvbayes_msgs.msg', reason='mvbayes_msgs is not built or not sourced '
                     '(bash scripts/setup.sh && source scripts/env.sh)')
 
-from mvbayes_msgs.msg import TrackedSkeleton, TrackedSkeletonArray  # noqa: E402, I100
+from mvbayes_msgs.msg import TrackedSkeleton  # noqa: E402, I100
 from mvbayes_ros.core.skeleton import JOINT_INDEX  # noqa: E402
 from mvbayes_ros.data.bags import camera_namespace, make_typestore, MessageFactory  # noqa
 from mvbayes_ros.data.billboard_scene import make_billboard_scene  # noqa: E402
 from mvbayes_ros.vision import movenet_store  # noqa: E402
 from mvbayes_ros.vision.model_store import ModelUnavailable  # noqa: E402
+from image_bag_run import track_image_bag, write_calibration  # noqa: E402, I100
 import numpy as np  # noqa: E402
-import rclpy  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 
-PACKAGE_SOURCE_DIR = Path(__file__).resolve().parent.parent
 NUM_FRAMES = 16
 CHECKED = ('nose', 'neck', 'left_shoulder', 'right_shoulder')
 
@@ -66,12 +56,6 @@ def write_bag(scene, path):
                 writer.write(images[c], stamp, store.serialize_cdr(msg, 'sensor_msgs/msg/Image'))
 
 
-def write_calibration(rig, path):
-    path.write_text(json.dumps({c.name: {
-        'K': c.K.ravel().tolist(), 'RT': np.hstack([c.R, c.t[:, None]]).ravel().tolist(),
-        'imgSize': [c.width, c.height]} for c in rig.cameras}))
-
-
 def test_movenet_front_end_tracks_an_image_bag_end_to_end(tmp_path):
     try:
         model = movenet_store.ensure_movenet_model(download=False)
@@ -80,63 +64,15 @@ def test_movenet_front_end_tracks_an_image_bag_end_to_end(tmp_path):
     scene = make_billboard_scene(num_cameras=3, num_people=2, num_frames=NUM_FRAMES)
     bag = tmp_path / 'images'
     write_bag(scene, bag)
-    calibration = tmp_path / 'calibration.json'
-    write_calibration(scene.rig, calibration)
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(PACKAGE_SOURCE_DIR)] + [p for p in [os.environ.get('PYTHONPATH')] if p]))
-    node = subprocess.Popen(
-        [sys.executable, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
-         '-p', f"cameras:=[{', '.join(repr(c.name) for c in scene.rig.cameras)}]",
-         '-p', f'calibration_file:={calibration}', '-p', 'input_mode:=images',
-         '-p', 'part_network:=movenet', '-p', f'part_network_model_path:={model}',
-         '-p', 'sync_max_delay:=0.5', '-p', 'sync_camera_timeout:=5.0',
-         '-p', 'qos_reliability:=reliable', '-p', 'qos_depth:=20',
-         '-p', 'tracker.num_samples:=100', '-p', 'tracker.refine_samples:=20',
+    calibration = write_calibration(scene.rig, tmp_path / 'calibration.json')
+    received, node_output = track_image_bag(
+        bag, scene.rig, calibration,
+        ['part_network:=movenet', f'part_network_model_path:={model}',
+         'sync_max_delay:=0.5', 'sync_camera_timeout:=5.0',
          # Four joints per person (upper-body photo): a track starts and lives on them.
-         '-p', 'tracker.min_joints:=4', '-p', 'tracker.trigger_threshold:=0.2',
-         '-p', 'tracker.kill_threshold:=0.1',
-         '-p', 'motion_model:=constant_velocity', '-p', 'pose_generator:=gaussian',
-         '-p', 'num_threads:=1'],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    listener = Node('mvbayes_test_movenet_bag_listener', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(listener)
-    received = []
-    listener.create_subscription(TrackedSkeletonArray, '/skeletons', received.append,
-                                 QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
-    replay = None
-    try:
-        deadline = time.monotonic() + 30
-        while listener.count_publishers('/skeletons') == 0:
-            assert node.poll() is None, 'node exited: ' + node.communicate()[0][-3000:]
-            assert time.monotonic() < deadline, 'tracker node not discovered in time'
-            executor.spin_once(timeout_sec=0.1)
-        end = time.monotonic() + 0.5
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-        replay = subprocess.Popen(
-            [sys.executable, '-m', 'mvbayes_ros.ros.replay', str(bag), '--rate', '5',
-             '--wait-for-subscribers', '1', '--wait-topics', '*/image_raw',
-             '--wait-timeout', '30', '--delay', '1.0', '--step-topic', '/skeletons',
-             '--step-timeout', '10'],
-            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        deadline = time.monotonic() + 60
-        while replay.poll() is None and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        end = time.monotonic() + 1.0
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-        assert replay.poll() == 0, replay.communicate()[0][-3000:]
-    finally:
-        for process in (replay, node):
-            if process is not None and process.poll() is None:
-                process.terminate()
-        node_output = node.communicate(timeout=15)[0]
-        executor.shutdown()
-        listener.destroy_node()
-        rclpy.shutdown(context=context)
+         'tracker.min_joints:=4', 'tracker.trigger_threshold:=0.2',
+         'tracker.kill_threshold:=0.1'],
+        'mvbayes_test_movenet_bag_listener', replay_timeout=60.0)
     assert len(received) >= NUM_FRAMES - 1, node_output[-3000:]
     late = [m for m in received if m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 > 0.3]
     ids = [sorted(s.track_id for s in m.skeletons if s.state == TrackedSkeleton.CONFIRMED)

@@ -28,6 +28,7 @@ import numpy as np
 from .coco17_fields import to_part_fields
 from .images import ImageError
 from .movenet import decode, HEAD_NAMES, MoveNetSpec, People, people_in_image, SPEC_METADATA_KEY
+from .onnx_session import open_session
 from ..core.fields import PartFields
 from ..data.render import DEFAULT_SIGMA_PX, DEFAULT_STRIDE
 
@@ -40,23 +41,8 @@ class MoveNetNetwork:
                  min_keypoint_score: float = 0.2, field_stride: float = DEFAULT_STRIDE,
                  sigma_px: float = DEFAULT_SIGMA_PX):
         """Load the model; input_size is the long side of the network input (pixels)."""
-        import onnxruntime as ort
         self.model_path = Path(model_path)
-        if not self.model_path.is_file():
-            raise FileNotFoundError(f'MoveNet model {self.model_path} does not exist')
-        options = ort.SessionOptions()
-        if num_threads > 0:
-            options.intra_op_num_threads = int(num_threads)
-        providers = ['CPUExecutionProvider']
-        if str(device).startswith('cuda') \
-                and 'CUDAExecutionProvider' in ort.get_available_providers():
-            index = str(device).partition(':')[2] or '0'
-            providers.insert(0, ('CUDAExecutionProvider', {'device_id': int(index)}))
-        try:
-            self.session = ort.InferenceSession(str(self.model_path), options,
-                                                providers=providers)
-        except Exception as err:  # noqa: B902 - onnxruntime raises its own error types
-            raise ValueError(f'cannot load MoveNet model {self.model_path}: {err}') from err
+        self.session = open_session(self.model_path, device, num_threads, 'MoveNet model')
         meta = self.session.get_modelmeta().custom_metadata_map
         if SPEC_METADATA_KEY not in meta:
             raise ValueError(f'{self.model_path} is not a converted MoveNet model (no '

@@ -37,6 +37,7 @@ import numpy as np
 
 from .images import decode_image, ImageError
 from .layout import FieldMapping, load_spec, PartNetworkSpec
+from .onnx_session import open_session
 from ..core.fields import PartFields
 from ..core.skeleton import LIMBS, NUM_JOINTS, NUM_LIMBS
 from ..data.render import field_shape, render_paf
@@ -121,23 +122,8 @@ class PartNetwork:
                  input_width: Optional[int] = None, device: str = 'cpu',
                  num_threads: int = 0):
         """Load the model (onnxruntime session) and derive the joint/limb mapping."""
-        import onnxruntime as ort
         self.model_path = Path(model_path)
-        if not self.model_path.is_file():
-            raise FileNotFoundError(f'part network model {self.model_path} does not exist')
-        options = ort.SessionOptions()
-        if num_threads > 0:
-            options.intra_op_num_threads = int(num_threads)
-        providers = ['CPUExecutionProvider']
-        if str(device).startswith('cuda') \
-                and 'CUDAExecutionProvider' in ort.get_available_providers():
-            index = str(device).partition(':')[2] or '0'
-            providers.insert(0, ('CUDAExecutionProvider', {'device_id': int(index)}))
-        try:
-            self.session = ort.InferenceSession(str(self.model_path), options,
-                                                providers=providers)
-        except Exception as err:  # noqa: B902 - onnxruntime raises its own error types
-            raise ValueError(f'cannot load part network {self.model_path}: {err}') from err
+        self.session = open_session(self.model_path, device, num_threads, 'part network')
         self.spec = spec if spec is not None else spec_for_model(self.model_path, self.session)
         if input_width:
             self.spec = self.spec.replace(input_width=int(input_width))
