@@ -154,6 +154,25 @@ def test_camera_dies_and_comes_back():
     assert sync.dead_cameras == ()
 
 
+def test_all_cameras_stopping_together_is_one_event_not_one_per_camera():
+    # A recording ends: every camera stops at once. One 'all_silent' note for the input
+    # (the node logs it at info level), not a 'camera dead' warning for each camera.
+    sync = make(camera_timeout=0.5)
+    for k in range(5):
+        feed(sync, frame(k))
+    sync.drain_events()
+    last = 4 * PERIOD + 0.002
+    sync.poll(last + 0.4)
+    assert sync.drain_events() == []
+    sync.poll(last + 0.6)
+    events = sync.drain_events()
+    assert [e.kind for e in events] == ['all_silent'], events
+    assert set(sync.dead_cameras) == set(CAMS)
+    feed(sync, frame(40))   # the input comes back: each camera is alive again
+    assert sorted(e.camera for e in sync.drain_events() if e.kind == 'camera_alive') == \
+        sorted(CAMS)
+
+
 def test_camera_never_heard_from_is_waited_for_then_declared_dead():
     sync = make(camera_timeout=0.3, max_delay=0.1)
     groups = []

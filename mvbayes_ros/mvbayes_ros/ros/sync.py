@@ -74,7 +74,7 @@ class SyncGroup:
 class SyncEvent:
     """Something the owner should log once (not per frame)."""
 
-    # 'time_jump' | 'time_skip' | 'camera_dead' | 'camera_alive' | 'quarantined' |
+    # 'time_jump' | 'time_skip' | 'camera_dead' | 'all_silent' | 'camera_alive' | 'quarantined' |
     # 'quarantine_ended'
     # (and the ClockOffsetMonitor's 'clock_offset' | 'clock_offset_ok')
     kind: str
@@ -470,6 +470,16 @@ class StampSynchronizer:
                                           f'camera {camera} is delivering again'))
 
     def _update_dead(self, now: float):
+        heard = [self._last_arrival[c] for c in self.cameras if self._last_arrival[c] is not None]
+        if len(self.cameras) > 1 and len(heard) == len(self.cameras) and not self._dead and \
+                now - max(heard) >= self.camera_timeout:
+            # Every camera stopped together (the end of a recording, a stopped driver): one
+            # event for the input, not one warning per camera.
+            self._dead.update(self.cameras)
+            self._events.append(SyncEvent(
+                'all_silent', None, f'no camera has sent for {now - max(heard):.2f} s: the '
+                'input stopped'))
+            return
         for cam in self.cameras:
             last = self._last_arrival[cam]
             # A camera never heard from counts from the first message of any camera.
