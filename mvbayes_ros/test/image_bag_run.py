@@ -14,6 +14,7 @@ import sys
 import time
 
 from mvbayes_msgs.msg import TrackedSkeletonArray
+from mvbayes_ros.data.bags import camera_namespace, make_typestore, MessageFactory
 import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -28,6 +29,35 @@ def write_calibration(rig, path: Path) -> Path:
     path.write_text(json.dumps({c.name: {
         'K': c.K.ravel().tolist(), 'RT': np.hstack([c.R, c.t[:, None]]).ravel().tolist(),
         'imgSize': [c.width, c.height]} for c in rig.cameras}))
+    return path
+
+
+def write_image_bag(rig, frames_of_images, fps: float, path: Path) -> Path:
+    """MCAP bag with /<ns>/image_raw (rgb8) and /<ns>/camera_info per frame and camera.
+
+    `frames_of_images`: per frame, one (H, W, 3) uint8 RGB image per camera of the rig.
+    """
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    store = make_typestore()
+    factory = MessageFactory(store)
+    image_type = store.types['sensor_msgs/msg/Image']
+    names = [camera_namespace(c.name) for c in rig.cameras]
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        images = [writer.add_connection(f'/{n}/image_raw', 'sensor_msgs/msg/Image',
+                                        typestore=store) for n in names]
+        infos = [writer.add_connection(f'/{n}/camera_info', 'sensor_msgs/msg/CameraInfo',
+                                       typestore=store) for n in names]
+        for k, frame in enumerate(frames_of_images):
+            stamp = int(round(k * 1e9 / fps))
+            for c, (camera, pixels) in enumerate(zip(rig.cameras, frame)):
+                header = factory.header(stamp, f'{names[c]}_optical_frame')
+                msg = image_type(header=header, height=pixels.shape[0], width=pixels.shape[1],
+                                 encoding='rgb8', is_bigendian=0, step=3 * pixels.shape[1],
+                                 data=pixels.reshape(-1))
+                writer.write(infos[c], stamp, store.serialize_cdr(
+                    factory.camera_info(camera, stamp, header.frame_id),
+                    'sensor_msgs/msg/CameraInfo'))
+                writer.write(images[c], stamp, store.serialize_cdr(msg, 'sensor_msgs/msg/Image'))
     return path
 
 

@@ -17,10 +17,9 @@ pytest.importorskip('mvbayes_msgs.msg', reason='mvbayes_msgs is not built or not
 
 from mvbayes_msgs.msg import TrackedSkeleton  # noqa: E402, I100
 from mvbayes_ros.core.fields import PartFields  # noqa: E402
-from mvbayes_ros.data.bags import camera_namespace, make_typestore, MessageFactory  # noqa
 from mvbayes_ros.data.synthetic import make_ring_rig, SceneConfig, SyntheticScene  # noqa
 from mvbayes_ros.vision import field_codec  # noqa: E402
-from image_bag_run import track_image_bag, write_calibration  # noqa: E402, I100
+from image_bag_run import track_image_bag, write_calibration, write_image_bag  # noqa: E402, I100
 import numpy as np  # noqa: E402
 
 NUM_FRAMES = 16
@@ -28,32 +27,12 @@ FPS = 25.0
 IMAGE_SIZE = (320, 240)
 
 
-def write_image_bag(rig, frames, path):
-    """MCAP bag with /<ns>/image_raw (rgb8) and /<ns>/camera_info per frame and camera."""
-    from rosbags.rosbag2 import StoragePlugin, Writer
-    store = make_typestore()
-    factory = MessageFactory(store)
-    image_type = store.types['sensor_msgs/msg/Image']
-    names = [camera_namespace(c.name) for c in rig.cameras]
-    writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
-    with writer:
-        images = [writer.add_connection(f'/{n}/image_raw', 'sensor_msgs/msg/Image',
-                                        typestore=store) for n in names]
-        infos = [writer.add_connection(f'/{n}/camera_info', 'sensor_msgs/msg/CameraInfo',
-                                       typestore=store) for n in names]
-        for k, frame in enumerate(frames):
-            stamp = int(round(k * 1e9 / FPS))
-            for c, camera in enumerate(rig.cameras):
-                fields = PartFields(frame.fields.conf[c], frame.fields.paf[c], 8.0)
-                pixels = field_codec.encode_image(field_codec.coco_raw_from_fields(fields))
-                header = factory.header(stamp, f'{names[c]}_optical_frame')
-                msg = image_type(header=header, height=pixels.shape[0], width=pixels.shape[1],
-                                 encoding='rgb8', is_bigendian=0, step=3 * pixels.shape[1],
-                                 data=pixels.reshape(-1))
-                writer.write(infos[c], stamp, store.serialize_cdr(
-                    factory.camera_info(camera, stamp, header.frame_id),
-                    'sensor_msgs/msg/CameraInfo'))
-                writer.write(images[c], stamp, store.serialize_cdr(msg, 'sensor_msgs/msg/Image'))
+def frame_images(rig, frames):
+    """Per frame, each camera's part fields encoded as the codec network's RGB input."""
+    for frame in frames:
+        yield [field_codec.encode_image(field_codec.coco_raw_from_fields(
+            PartFields(frame.fields.conf[c], frame.fields.paf[c], 8.0)))
+            for c in range(len(rig.cameras))]
 
 
 def test_image_bag_is_tracked_end_to_end(tmp_path):
@@ -62,7 +41,7 @@ def test_image_bag_is_tracked_end_to_end(tmp_path):
                                             volume=((-1.0, 1.0), (-1.0, 1.0))), seed=2)
     frames = [scene.frame(k) for k in range(NUM_FRAMES)]
     bag = tmp_path / 'images'
-    write_image_bag(rig, frames, bag)
+    write_image_bag(rig, frame_images(rig, frames), FPS, bag)
     calibration = write_calibration(rig, tmp_path / 'calibration.json')
     model = field_codec.write_decoder(tmp_path / 'codec.onnx', IMAGE_SIZE[0])
     received, node_output = track_image_bag(

@@ -20,40 +20,14 @@ pytest.importorskip('mvbayes_msgs.msg', reason='mvbayes_msgs is not built or not
 
 from mvbayes_msgs.msg import TrackedSkeleton  # noqa: E402, I100
 from mvbayes_ros.core.skeleton import JOINT_INDEX  # noqa: E402
-from mvbayes_ros.data.bags import camera_namespace, make_typestore, MessageFactory  # noqa
 from mvbayes_ros.data.billboard_scene import make_billboard_scene  # noqa: E402
 from mvbayes_ros.vision import movenet_store  # noqa: E402
 from mvbayes_ros.vision.model_store import ModelUnavailable  # noqa: E402
-from image_bag_run import track_image_bag, write_calibration  # noqa: E402, I100
+from image_bag_run import track_image_bag, write_calibration, write_image_bag  # noqa: E402, I100
 import numpy as np  # noqa: E402
 
 NUM_FRAMES = 16
 CHECKED = ('nose', 'neck', 'left_shoulder', 'right_shoulder')
-
-
-def write_bag(scene, path):
-    """MCAP bag with /<ns>/image_raw (rgb8) and /<ns>/camera_info per frame and camera."""
-    from rosbags.rosbag2 import StoragePlugin, Writer
-    store = make_typestore()
-    factory = MessageFactory(store)
-    image_type = store.types['sensor_msgs/msg/Image']
-    names = [camera_namespace(c.name) for c in scene.rig.cameras]
-    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        images = [writer.add_connection(f'/{n}/image_raw', 'sensor_msgs/msg/Image',
-                                        typestore=store) for n in names]
-        infos = [writer.add_connection(f'/{n}/camera_info', 'sensor_msgs/msg/CameraInfo',
-                                       typestore=store) for n in names]
-        for k in range(scene.num_frames):
-            stamp = int(round(k * 1e9 / scene.fps))
-            for c, (camera, pixels) in enumerate(zip(scene.rig.cameras, scene.images(k))):
-                header = factory.header(stamp, f'{names[c]}_optical_frame')
-                msg = image_type(header=header, height=pixels.shape[0], width=pixels.shape[1],
-                                 encoding='rgb8', is_bigendian=0, step=3 * pixels.shape[1],
-                                 data=pixels.reshape(-1))
-                writer.write(infos[c], stamp, store.serialize_cdr(
-                    factory.camera_info(camera, stamp, header.frame_id),
-                    'sensor_msgs/msg/CameraInfo'))
-                writer.write(images[c], stamp, store.serialize_cdr(msg, 'sensor_msgs/msg/Image'))
 
 
 def test_movenet_front_end_tracks_an_image_bag_end_to_end(tmp_path):
@@ -63,7 +37,8 @@ def test_movenet_front_end_tracks_an_image_bag_end_to_end(tmp_path):
         pytest.skip(f'MoveNet model not installed: {err}')
     scene = make_billboard_scene(num_cameras=3, num_people=2, num_frames=NUM_FRAMES)
     bag = tmp_path / 'images'
-    write_bag(scene, bag)
+    write_image_bag(scene.rig, (scene.images(k) for k in range(scene.num_frames)), scene.fps,
+                    bag)
     calibration = write_calibration(scene.rig, tmp_path / 'calibration.json')
     received, node_output = track_image_bag(
         bag, scene.rig, calibration,

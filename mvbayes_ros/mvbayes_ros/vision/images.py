@@ -8,7 +8,7 @@ padded (step > width * bytes per pixel). Anything else, a zero size, a step or a
 that does not fit, raises `ImageError` with a short `reason` key for counting and a message
 saying what was wrong.
 """
-from typing import Optional, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import cv2
 import numpy as np
@@ -136,3 +136,34 @@ def encode_raw(image: np.ndarray, encoding: str, channel_order: str = 'bgr'
         raise ValueError(f'encode_raw: unsupported encoding {encoding!r}')
     out = np.ascontiguousarray(out)
     return width, height, out.nbytes // height, out.tobytes()
+
+
+def checked_sizes(images: Sequence[np.ndarray]) -> List[Tuple[int, int]]:
+    """Return each image's (width, height); ImageError unless every image is (H, W, 3) uint8.
+
+    Shared by the 2D front ends, which batch the images of a frame into one network call.
+    """
+    if not len(images):
+        raise ValueError('no images given')
+    sizes = []
+    for k, image in enumerate(images):
+        if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8 or not image.size:
+            raise ImageError('bad_image', f'image {k}: expected (H, W, 3) uint8, got '
+                             f'{image.shape} {image.dtype}')
+        sizes.append((image.shape[1], image.shape[0]))
+    return sizes
+
+
+def letterbox(image: np.ndarray, canvas: Tuple[int, int]) -> np.ndarray:
+    """Scale an image to fit a (width, height) network input, keeping its aspect ratio.
+
+    The result goes into the canvas's top-left corner; area interpolation when shrinking.
+    """
+    h, w = image.shape[:2]
+    f = min(canvas[0] / w, canvas[1] / h)
+    rw = min(canvas[0], max(1, int(round(w * f))))
+    rh = min(canvas[1], max(1, int(round(h * f))))
+    if (rw, rh) == (w, h):
+        return image
+    return cv2.resize(image, (rw, rh),
+                      interpolation=cv2.INTER_AREA if rw < w else cv2.INTER_LINEAR)

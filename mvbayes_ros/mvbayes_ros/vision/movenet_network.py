@@ -22,11 +22,10 @@ from pathlib import Path
 import time
 from typing import Dict, List, Optional, Sequence, Tuple, Union
 
-import cv2
 import numpy as np
 
 from .coco17_fields import to_part_fields
-from .images import ImageError
+from .images import checked_sizes, letterbox
 from .movenet import decode, HEAD_NAMES, MoveNetSpec, People, people_in_image, SPEC_METADATA_KEY
 from .onnx_session import open_session
 from ..core.fields import PartFields
@@ -81,27 +80,15 @@ class MoveNetNetwork:
     def prepare(self, images: Sequence[np.ndarray]
                 ) -> Tuple[np.ndarray, List[Tuple[float, float]], Tuple[int, int]]:
         """Batch (N, H, W, 3) float32, per image the scale (sx, sy), and the input (W, H)."""
-        if not len(images):
-            raise ValueError('no images given')
-        sizes = []
-        for k, image in enumerate(images):
-            if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8 \
-                    or not image.size:
-                raise ImageError('bad_image', f'image {k}: expected (H, W, 3) uint8, got '
-                                 f'{image.shape} {image.dtype}')
-            sizes.append((image.shape[1], image.shape[0]))
+        sizes = checked_sizes(images)
         canvas = self.input_size(sizes)
         batch = np.zeros((len(images), canvas[1], canvas[0], 3), np.float32)
         scales = []
         for k, image in enumerate(images):
-            w, h = sizes[k]
-            f = min(canvas[0] / w, canvas[1] / h)
-            rw, rh = min(canvas[0], max(1, round(w * f))), min(canvas[1], max(1, round(h * f)))
-            if (rw, rh) != (w, h):
-                image = cv2.resize(image, (rw, rh), interpolation=cv2.INTER_AREA if rw < w
-                                   else cv2.INTER_LINEAR)
+            image = letterbox(image, canvas)
+            rh, rw = image.shape[:2]
             batch[k, :rh, :rw] = image
-            scales.append((rw / w, rh / h))
+            scales.append((rw / sizes[k][0], rh / sizes[k][1]))
         return batch, scales, canvas
 
     def people(self, images: Sequence[np.ndarray]) -> List[People]:

@@ -35,7 +35,7 @@ from typing import Dict, List, Optional, Sequence, Tuple, Union
 import cv2
 import numpy as np
 
-from .images import decode_image, ImageError
+from .images import checked_sizes, decode_image, ImageError, letterbox
 from .layout import FieldMapping, load_spec, PartNetworkSpec
 from .onnx_session import open_session
 from ..core.fields import PartFields
@@ -154,36 +154,18 @@ class PartNetwork:
         height = int(math.ceil(width * aspect / multiple - 1e-9) * multiple)
         return width, max(height, multiple)
 
-    @staticmethod
-    def _scaled_size(size: Tuple[int, int], canvas: Tuple[int, int]) -> Tuple[int, int]:
-        w, h = size
-        f = min(canvas[0] / w, canvas[1] / h)
-        return (min(canvas[0], max(1, int(round(w * f)))),
-                min(canvas[1], max(1, int(round(h * f)))))
-
     # -- running ---------------------------------------------------------------------------
 
     def prepare(self, images: Sequence[np.ndarray]) -> Tuple[np.ndarray, List[Tuple[int, int]]]:
         """Return the batch (N, H, W, 3) or (N, 3, H, W) float32 and each image's scaled size."""
-        if not len(images):
-            raise ValueError('no images given')
-        sizes = []
-        for k, image in enumerate(images):
-            if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8 \
-                    or not image.size:
-                raise ImageError('bad_image', f'image {k}: expected (H, W, 3) uint8, got '
-                                 f'{image.shape} {image.dtype}')
-            sizes.append((image.shape[1], image.shape[0]))
+        sizes = checked_sizes(images)
         canvas = self.input_size(sizes)
         batch = np.zeros((len(images), canvas[1], canvas[0], 3), np.float32)
         scaled = []
-        for k, image in enumerate(images):
-            rw, rh = self._scaled_size(sizes[k], canvas)
-            if (rw, rh) != sizes[k]:
-                shrink = rw < sizes[k][0]
-                image = cv2.resize(image, (rw, rh), interpolation=cv2.INTER_AREA if shrink
-                                   else cv2.INTER_LINEAR)
-            batch[k, :rh, :rw] = image
+        for image in images:
+            image = letterbox(image, canvas)
+            rh, rw = image.shape[:2]
+            batch[len(scaled), :rh, :rw] = image
             scaled.append((rw, rh))
         if any(self.spec.mean) or self.spec.scale != 1.0:
             batch -= np.asarray(self.spec.mean, np.float32)
