@@ -31,8 +31,8 @@ import numpy as np
 from .cli_params import add_param_argument, parse_params
 from .speed_benchmark import make_tracker
 from ..data.detection_model import DETECTION_MODELS
-from ..data.synthetic import (make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene,
-                              write_detection_layout)
+from ..data.families.studio import make_studio_scene as make_scene
+from ..data.synthetic import SyntheticScene, write_detection_layout
 from ..evaluation.mot import (evaluate_tracking, JOINT_THRESHOLD_M, predictions_from_estimates,
                               summarise)
 
@@ -41,48 +41,6 @@ GOAL_SWITCHES_PER_1000 = 1.0
 MAX_JOINT_STD = JOINT_THRESHOLD_M
 """Joints whose sample spread exceeds the scoring radius (10 cm) are not scored: the tracker
 says it does not know them that well, as a consumer reading its uncertainty would."""
-
-
-def make_scene(num_people: int = 6, num_cameras: int = 4, num_frames: int = 300,
-               seed: int = 0, half_side: float = 1.3, hide_events: int = 2,
-               hide_frames: int = 15, detection_model: str = 'synthetic') -> SyntheticScene:
-    """Build the crowded studio: small floor, people coming and going, occlusion and noise.
-
-    Cameras are at head height (1.8 m), so people hide each other more than from above. On
-    top of that, every person has `hide_events` spells of `hide_frames` frames in which all
-    cameras but one lose them (as behind furniture): initialisation alone cannot triangulate
-    from a single view, tracking has to carry them through.
-    """
-    rig = make_ring_rig(num_cameras, radius=half_side + 3.0, height=1.8,
-                        image_size=(1032, 776))
-    noise = NoiseConfig(jitter_px=2.0, miss_rate=0.05, false_peaks=0.3, score_range=(0.6, 1.0),
-                        paf_range=(0.6, 1.0), occlusion=True, occlusion_scale=1.2)
-    config = SceneConfig(num_people=num_people, num_frames=num_frames,
-                         volume=((-half_side, half_side), (-half_side, half_side)),
-                         min_separation=0.5, enter_exit=True,
-                         min_presence=min(60, num_frames), noise=noise,
-                         detection_model=detection_model)
-    scene = SyntheticScene(rig, config, seed=seed)
-    rng = np.random.default_rng([seed, 0x41DE])
-    for person, (enter, leave) in enumerate(scene.presence):
-        starts = []
-        for _ in range(hide_events):
-            if leave - enter <= hide_frames + 10:
-                break
-            # Not in the first frames of a stay, so that the person has been found first;
-            # and not overlapping another spell, whose view would then be lost too.
-            start = int(rng.integers(enter + 10, leave - hide_frames + 1))
-            for _ in range(20):
-                if all(abs(start - other) >= hide_frames for other in starts):
-                    break
-                start = int(rng.integers(enter + 10, leave - hide_frames + 1))
-            else:
-                continue
-            starts.append(start)
-            seeing = int(rng.integers(num_cameras))
-            scene.hide(person, [c for c in range(num_cameras) if c != seeing],
-                       range(start, start + hide_frames))
-    return scene
 
 
 def run_tracker(scene: SyntheticScene, params: dict, confirmed_only: bool = False,
