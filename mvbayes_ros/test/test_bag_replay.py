@@ -309,3 +309,22 @@ def test_recorder_ready_file_waits_for_a_matched_publisher(tmp_path):
          str(tmp_path / 'never.json'), '--wait-timeout', '1'],
         env=_env(), capture_output=True, text=True, timeout=60)
     assert replay.returncode == 3 and 'did not appear within 1.0 s' in replay.stderr
+
+
+def test_record_listens_in_its_namespace_and_its_bag_names_the_resolved_topic(tmp_path):
+    """Relative like the tracker's output: under /robot7 it records /robot7/skeletons."""
+    import rclpy
+    from mvbayes_ros.ros.exporter import Recorder, SKELETONS_TOPIC
+    from rosbags.rosbag2 import Reader
+    assert not SKELETONS_TOPIC.startswith('/')
+    rclpy.init()
+    node = rclpy.create_node('record', namespace='/robot7')
+    try:
+        recorder = Recorder(node, None, SKELETONS_TOPIC, bag=tmp_path / 'bag')
+        assert recorder.subscription.topic_name == '/robot7/skeletons'
+        recorder.close()
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    with Reader(tmp_path / 'bag') as reader:
+        assert [c.topic for c in reader.connections] == ['/robot7/skeletons']

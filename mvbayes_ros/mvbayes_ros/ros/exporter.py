@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: MIT
 """record: write the tracker's output to JSON Lines (and optionally a rosbag2 bag).
 
-    record --output tracks.jsonl [--topic /skeletons] [--bag DIR]
+    record --output tracks.jsonl [--topic skeletons] [--bag DIR]
            [--frame-rate 25 | --frame-topic /dataset/frame] [--max-messages N]
 
 One line per received mvbayes_msgs/TrackedSkeletonArray:
@@ -45,7 +45,9 @@ import sys
 import time
 from typing import Dict, Optional, Sequence
 
-SKELETONS_TOPIC = '/skeletons'
+SKELETONS_TOPIC = 'skeletons'
+"""Relative, as the tracker publishes it: `record --ros-args -r __ns:=/robot` records the
+tracker running in /robot. The bag copy names the topic by its resolved name, as rosbag2 does."""
 STATE_NAMES = {0: 'tentative', 1: 'confirmed', 2: 'lost'}
 
 
@@ -149,8 +151,6 @@ class Recorder:
         self.count = 0
         self.last_received = None
         self.bag_writer = None
-        if bag:
-            self._open_bag(bag, topic)
         reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         if frame_topic:
             # Frame headers come from the replay at the same time as the camera messages, so
@@ -159,6 +159,8 @@ class Recorder:
                                      reliable)
         self.subscription = node.create_subscription(TrackedSkeletonArray, topic,
                                                      self._on_skeletons, reliable)
+        if bag:
+            self._open_bag(bag, self.subscription.topic_name)
 
     def _open_bag(self, bag, topic):
         from rosbags.rosbag2 import StoragePlugin, Writer
