@@ -218,5 +218,31 @@ def test_node_loader_gives_the_movenet_front_end(model_path):
     network = load_part_network(str(model_path), 'cpu', 1, 'the test', 200, 'movenet')
     assert network.input_long_side == 224  # rounded up to a multiple of 32
     assert network.spec.channel_order == 'rgb'
-    assert network.input_size([(1032, 776)]) == (224, 192)
+    assert network.input_size([(1032, 776)]) == (224, 192)  # 168 rows needed: 160 is 5% short
     assert network.input_size([(480, 640)]) == (192, 224)  # portrait: long side is the height
+
+
+# -- speed settings -----------------------------------------------------------------------------
+
+def test_short_side_is_cut_to_the_lower_multiple_only_when_the_images_barely_shrink(model_path):
+    from mvbayes_ros.vision.movenet_network import MoveNetNetwork, SHORT_SIDE_SLACK
+    network = MoveNetNetwork(model_path, num_threads=1)
+    # 4:3 at 256 needs 192.5 rows: 192 shrinks the image by 0.3%, so 256 x 192, not 256 x 224
+    assert network.input_size([(1032, 776)]) == (256, 192)
+    assert network.input_size([(776, 1032)]) == (192, 256)
+    # 16:9 needs 144 rows: 128 would shrink it by 11%
+    assert network.input_size([(1920, 1080)]) == (256, 160)
+    # at the edge of the slack: 192 rows for a 1000-wide image up to 1000 x 192 / 256 / (1 - s)
+    edge = 1000 * 192 / 256 / (1 - SHORT_SIDE_SLACK)
+    assert network.input_size([(1000, int(edge * 0.995))]) == (256, 192)
+    assert network.input_size([(1000, int(edge * 1.005) + 1)]) == (256, 224)
+    batch, scales, canvas = network.prepare([np.zeros((776, 1032, 3), np.uint8)])
+    assert batch.shape == (1, 192, 256, 3) and canvas == (256, 192)
+    assert scales[0][1] == pytest.approx(192 / 776) and scales[0][0] == pytest.approx(255 / 1032)
+
+
+def test_onnxruntime_threads_do_not_spin(model_path):
+    from mvbayes_ros.vision.onnx_session import open_session, SPINNING_KEY
+    options = open_session(model_path, 'cpu', 2, 'the test').get_session_options()
+    assert options.intra_op_num_threads == 2
+    assert options.get_session_config_entry(SPINNING_KEY) == '0'

@@ -9,7 +9,8 @@
 Per frame:
 
 1. Network input: the long side is `input_size` (default 256, a multiple of 32), the other
-   side the smallest multiple of 32 holding every image of the frame at that scale. Each image
+   side the smallest multiple of 32 holding every image of the frame at that scale, or the
+   multiple below when that shrinks the images by at most SHORT_SIDE_SLACK. Each image
    is scaled by f = min(W / w, H / h) (area interpolation when shrinking) into the top-left
    corner of a zero canvas, RGB 0..255 (the graph normalises itself); the canvases make one
    batch and one onnxruntime call.
@@ -30,6 +31,11 @@ from .movenet import decode, HEAD_NAMES, MoveNetSpec, People, people_in_image, S
 from .onnx_session import open_session
 from ..core.fields import PartFields
 from ..data.render import DEFAULT_SIGMA_PX, DEFAULT_STRIDE
+
+# The short side of the input may be cut to the multiple of 32 below what the images need when
+# that shrinks them by at most this fraction: 4:3 cameras at 256 then run 256 x 192 (images
+# 0.3% smaller) instead of 256 x 224, 14% fewer pixels and inference time.
+SHORT_SIDE_SLACK = 0.02
 
 
 class MoveNetNetwork:
@@ -68,7 +74,11 @@ class MoveNetNetwork:
         multiple, side = self.spec.size_multiple, self.input_long_side
 
         def fit(ratio):
-            return min(side, max(multiple, int(math.ceil(side * ratio / multiple - 1e-9))
+            needed = side * ratio
+            tight = int(math.floor(needed / multiple)) * multiple
+            if tight >= multiple and tight >= needed * (1.0 - SHORT_SIDE_SLACK):
+                return min(side, tight)
+            return min(side, max(multiple, int(math.ceil(needed / multiple - 1e-9))
                                  * multiple))
 
         if all(w >= h for w, h in image_sizes):
