@@ -12,17 +12,26 @@ Run as ``part_network_benchmark --compare`` (or this module). Images: a photo-bi
    (= ms per image), 3 and 5 cameras, at 1 and 2 onnxruntime threads. The settings run
    interleaved, ``--repeats`` times each; printed are medians of wall time and of this
    process's CPU time.
-2. End to end: the tracker node (``input_mode: images``, ``part_network`` openpose or
-   movenet, the shipped tracker defaults but for the upper-body thresholds the billboards
-   need: min_joints 4, trigger_threshold 0.2, kill_threshold 0.1) in its own process over DDS
-   (Fast DDS large-data profile), fed sensor_msgs/Image frames in lock step: each frame's
-   images go out once the skeletons of the previous one came back. Printed: frames per second
-   over ``--node-frames`` frames after a warm-up (wall clock: image transport, decoding, front
-   end, tracking and publishing), and the node process's CPU time per frame.
+2. What a smaller MoveNet input costs: nose hits against the projected ground truth and
+   keypoint distances to the 256 input (`keypoint_accuracy`).
+3. End to end, images in over DDS (Fast DDS large-data profile), skeletons out, the shipped
+   tracker defaults but for the upper-body thresholds the billboards need (min_joints 4,
+   trigger_threshold 0.2, kill_threshold 0.1), in two layouts (``--layouts``):
+   ``single``, the tracker node in ``input_mode: images`` (front end and tracking in one
+   process, one after the other); ``pipeline``, a part_fields node (images -> uint8 part
+   fields) feeding the tracker node in its part_fields mode, two processes working at once,
+   so the rate is that of the slower one, not of the sum. ``--in-flight`` frames go out ahead
+   of the skeletons (2, default: a pipeline's stages overlap; 1: lock step, the latency of
+   the chain); ``--pin`` puts each process on a core of its own. Printed: frames per second
+   over ``--node-frames`` frames after a warm-up (wall clock), the median latency (images
+   sent -> skeletons back), each node process's CPU time per frame, and the CPU bound: 1000
+   / the busiest process's CPU ms per frame, the rate an idle machine with a core per process
+   would reach.
 
 On a shared machine wall times follow the load (printed); CPU times per frame at 1 thread
-stay meaningful. The node runs are interleaved too (front end, then cameras), ``--node-repeats``
-times.
+stay meaningful. The node runs are interleaved too (layout, front end, then cameras),
+``--node-repeats`` times. The benchmark's own process publishes the images; their messages
+are made before the clock starts.
 
     python -m mvbayes_ros.tools.front_end_benchmark [--quick] [--json PATH]
 """
@@ -48,6 +57,8 @@ FRONT_ENDS = ('openpose', 'movenet', 'movenet:192')  # name[:input width]
 CAMERAS = (1, 3, 5)
 THREADS = (1, 2)
 NODE_CAMERAS = (3, 5)
+LAYOUTS = ('single', 'pipeline')
+ACCURACY_VARIANTS = ('movenet', 'movenet:224', 'movenet:192', 'movenet:160')
 UPPER_BODY = ('tracker.min_joints:=4', 'tracker.trigger_threshold:=0.2',
               'tracker.kill_threshold:=0.1')
 
@@ -87,15 +98,108 @@ def time_front_ends(models: Dict[str, Path], images: List[np.ndarray], cameras: 
     return rows
 
 
+def keypoint_accuracy(variants: Sequence[str], model: Path, scene, frames: Sequence[int],
+                      tolerance_px: float = 15.0, min_score: float = 0.2) -> List[dict]:
+    """Measure what a smaller MoveNet input costs in keypoints on the billboard images.
+
+    Per variant: noses (the photo's sharp ground-truth point, projected into every camera)
+    with a detected nose within tolerance_px, and their median error; and, for every COCO-17
+    keypoint both this variant and the 256 input score >= min_score on (people matched by
+    nose), the median and 95th percentile distance to the 256 input's keypoint. Image pixels.
+    """
+    from ..vision.movenet import COCO17_NAMES
+    nose = COCO17_NAMES.index('nose')
+    networks = {v: load_network(v, model, 1) for v in dict.fromkeys(['movenet', *variants])}
+    people = {v: [] for v in networks}   # per variant: per (frame, camera) the People
+    truth = []                           # per (frame, camera): (persons, 2) nose pixels
+    for frame in frames:
+        images = scene.images(frame)
+        uv, _ = scene.rig.project(scene.joints(frame)['nose'])
+        truth += list(uv)
+        for v, network in networks.items():
+            people[v] += network.people(images)
+    rows = []
+    for v in variants:
+        errors, found, deviations = [], 0, []
+        for view, gt in enumerate(truth):
+            own, ref = people[v][view].keypoints, people['movenet'][view].keypoints
+            for point in gt:
+                seen = own[own[:, nose, 2] >= min_score, nose, :2]
+                if len(seen):
+                    error = float(np.linalg.norm(seen - point, axis=1).min())
+                    found += error <= tolerance_px
+                    errors += [error] if error <= tolerance_px else []
+            if not len(own) or not len(ref):
+                continue
+            # the 256 input's person nearest by nose, per person of this variant
+            match = np.linalg.norm(own[:, None, nose, :2] - ref[None, :, nose, :2],
+                                   axis=2).argmin(axis=1)
+            pair = ref[match]
+            both = (own[..., 2] >= min_score) & (pair[..., 2] >= min_score)
+            deviations += list(np.linalg.norm(own[..., :2] - pair[..., :2], axis=2)[both])
+        rows.append({'front_end': v, 'noses_found': int(found),
+                     'noses_total': int(sum(len(gt) for gt in truth)),
+                     'nose_error_px': round(float(np.median(errors)), 1) if errors else None,
+                     'vs_256_median_px': round(float(np.median(deviations)), 1)
+                     if deviations else None,
+                     'vs_256_p95_px': round(float(np.percentile(deviations, 95)), 1)
+                     if deviations else None,
+                     'input': list(networks[v].input_size(
+                         [(c.width, c.height) for c in scene.rig.cameras]))})
+    return rows
+
+
 def _cpu_seconds(pid: int) -> float:
     """User + system CPU seconds of a process (Linux /proc)."""
     fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def _node_command(module: str, parameters: Sequence[str]) -> List[str]:
+    command = [sys.executable, '-m', module, '--ros-args']
+    for item in parameters:
+        command += ['-p', item]
+    return command
+
+
+def _front_end_parameters(front_end: str, model: Path, threads: int) -> List[str]:
+    return [f'part_network:={split(front_end)[0]}', f'part_network_model_path:={model}',
+            f'num_threads:={threads}']
+
+
+def node_commands(front_end: str, model: Path, camera_names: Sequence[str], calibration: Path,
+                  threads: int, pipelined: bool) -> Dict[str, List[str]]:
+    """Process name -> command line of the nodes under test.
+
+    The tracker node alone in image mode, or (pipelined) a part_fields node (images -> part
+    fields, uint8) feeding the tracker node in its part_fields mode.
+    """
+    cameras = f"cameras:=[{', '.join(repr(c) for c in camera_names)}]"
+    name, width = split(front_end)
+    tracker = [cameras, f'calibration_file:={calibration}', 'qos_reliability:=reliable',
+               'qos_depth:=2', 'sync_camera_timeout:=30.0', f'num_threads:={threads}',
+               'publish_markers:=false', *UPPER_BODY]
+    if not pipelined:
+        tracker += ['input_mode:=images', f'part_network_input_width:={width}',
+                    *_front_end_parameters(front_end, model, threads)]
+        return {'tracker': _node_command('mvbayes_ros.ros.tracker_node', tracker)}
+    producer = [cameras, f'input_width:={width}', 'input_reliability:=reliable',
+                'input_depth:=2', 'encoding:=uint8', 'batch_wait:=0.5',
+                *_front_end_parameters(front_end, model, threads)]
+    return {'part_fields': _node_command('mvbayes_ros.ros.part_fields_node', producer),
+            'tracker': _node_command('mvbayes_ros.ros.tracker_node', tracker)}
+
+
 def node_rate(front_end: str, model: Path, scene, frames: int, warmup: int, threads: int,
-              workdir: Path) -> dict:
-    """Frames per second and node CPU ms per frame of the tracker node in image mode."""
+              workdir: Path, pipelined: bool = False, in_flight: int = 1,
+              pin: bool = False) -> dict:
+    """Frames per second and CPU ms per frame of each node process, images in, skeletons out.
+
+    pipelined: the front end runs in a part_fields node of its own, the tracker node takes its
+    part fields. in_flight: frames sent ahead of the skeletons (1: lock step, the latency of
+    the whole chain; 2: a pipeline runs its stages at once, throughput = the slowest stage).
+    pin: each node process on a core of its own (part_fields on CPU 0, tracker on CPU 1).
+    """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
@@ -112,19 +216,15 @@ def node_rate(front_end: str, model: Path, scene, frames: int, warmup: int, thre
     env = dict(os.environ, **dds_profile_env())
     env['PYTHONPATH'] = os.pathsep.join(
         p for p in [str(Path(__file__).resolve().parents[2]), env.get('PYTHONPATH', '')] if p)
-    name, width = split(front_end)
-    command = [sys.executable, '-m', 'mvbayes_ros.ros.tracker_node', '--ros-args',
-               '-p', f"cameras:=[{', '.join(repr(c.name) for c in rig.cameras)}]",
-               '-p', f'calibration_file:={calibration}', '-p', 'input_mode:=images',
-               '-p', f'part_network:={name}', '-p', f'part_network_model_path:={model}',
-               '-p', f'part_network_input_width:={width}',
-               '-p', 'qos_reliability:=reliable', '-p', 'qos_depth:=2',
-               '-p', 'sync_camera_timeout:=30.0', '-p', f'num_threads:={threads}',
-               '-p', 'publish_markers:=false']
-    for item in UPPER_BODY:
-        command += ['-p', item]
-    node = subprocess.Popen(command, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+    commands = node_commands(front_end, model, [c.name for c in rig.cameras], calibration,
+                             threads, pipelined)
+    cores = sorted(os.sched_getaffinity(0))
+    processes = {}
+    for k, (name, command) in enumerate(commands.items()):
+        core = {cores[(k + len(cores) - len(commands)) % len(cores)]} if pin else None
+        processes[name] = subprocess.Popen(
+            command, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            preexec_fn=(lambda c=core: os.sched_setaffinity(0, c)) if core else None)
     os.environ.update(dds_profile_env())
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -134,58 +234,101 @@ def node_rate(front_end: str, model: Path, scene, frames: int, warmup: int, thre
     qos = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE)
     publishers = [player.create_publisher(Image, f'/{camera_namespace(c.name)}/image_raw', qos)
                   for c in rig.cameras]
-    answered = set()
-    player.create_subscription(
-        TrackedSkeletonArray, '/skeletons',
-        lambda m: answered.add(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec),
-        QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-    tracked = []
+    answered: Dict[int, float] = {}  # stamp -> arrival (perf_counter)
+
+    def on_skeletons(msg):
+        answered[msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec] = time.perf_counter()
+
+    player.create_subscription(TrackedSkeletonArray, '/skeletons', on_skeletons,
+                               QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+
+    def wait_for(stamp_ns: int, seconds: float) -> bool:
+        deadline = time.monotonic() + seconds
+        while stamp_ns not in answered and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.002)
+        return stamp_ns in answered
+
+    # The messages are made before the clock starts: rendering and copying 5 images a frame
+    # would otherwise compete with the nodes for the cores.
+    stamps = [int(round(k * 1e9 / scene.fps)) for k in range(warmup + frames)]
+    frames_msgs = []
+    for k, stamp_ns in enumerate(stamps):
+        msgs = []
+        for image in scene.images(k % scene.num_frames):
+            msg = Image(height=image.shape[0], width=image.shape[1], encoding='rgb8',
+                        step=3 * image.shape[1], data=image.tobytes())
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 10**9)
+            msgs.append(msg)
+        frames_msgs.append(msgs)
+    sent_at = {}
     try:
         deadline = time.monotonic() + 60
         while any(p.get_subscription_count() == 0 for p in publishers) \
                 or player.count_publishers('/skeletons') == 0:
-            if node.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError('tracker node did not start: '
-                                   + (node.communicate()[0] or '')[-2000:])
+            if any(p.poll() is not None for p in processes.values()) \
+                    or time.monotonic() > deadline:
+                raise RuntimeError('nodes did not start: ' + ' | '.join(
+                    (p.communicate()[0] or '')[-1000:] for p in processes.values()
+                    if p.poll() is not None))
             executor.spin_once(timeout_sec=0.1)
-        times = []
         cpu_start = wall_start = None
-        for k in range(warmup + frames):
+        for k, stamp_ns in enumerate(stamps):
             if k == warmup:
-                cpu_start, wall_start = _cpu_seconds(node.pid), time.perf_counter()
-            stamp_ns = int(round(k * 1e9 / scene.fps))
-            msgs = []
-            for image in scene.images(k % scene.num_frames):
-                msg = Image(height=image.shape[0], width=image.shape[1], encoding='rgb8',
-                            step=3 * image.shape[1], data=image.tobytes())
-                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 10**9)
-                msgs.append(msg)
-            sent = time.perf_counter()
-            for publisher, msg in zip(publishers, msgs):
+                wait_for(stamps[k - 1], 30)  # the warm-up drains before the clock starts
+                cpu_start = {n: _cpu_seconds(p.pid) for n, p in processes.items()}
+                wall_start = time.perf_counter()
+            if k - in_flight >= 0 and not wait_for(stamps[k - in_flight], 30):
+                raise RuntimeError(f'no skeletons for frame {k - in_flight} within 30 s')
+            sent_at[stamp_ns] = time.perf_counter()
+            for publisher, msg in zip(publishers, frames_msgs[k]):
                 publisher.publish(msg)
-            deadline = time.monotonic() + 30
-            while stamp_ns not in answered and time.monotonic() < deadline:
-                executor.spin_once(timeout_sec=0.002)
-            if stamp_ns not in answered:
-                raise RuntimeError(f'no skeletons for frame {k} within 30 s')
-            if k >= warmup:
-                times.append(time.perf_counter() - sent)
-            tracked.append(stamp_ns)
+            executor.spin_once(timeout_sec=0)
+        for stamp_ns in stamps[-in_flight:]:
+            if not wait_for(stamp_ns, 30):
+                raise RuntimeError('no skeletons for the last frames within 30 s')
         wall = time.perf_counter() - wall_start
-        cpu = _cpu_seconds(node.pid) - cpu_start
+        cpu = {n: _cpu_seconds(p.pid) - cpu_start[n] for n, p in processes.items()}
     finally:
-        node.terminate()
-        try:
-            node.communicate(timeout=15)
-        except subprocess.TimeoutExpired:
-            node.kill()
+        for process in processes.values():
+            process.terminate()
+        for process in processes.values():
+            try:
+                process.communicate(timeout=15)
+            except subprocess.TimeoutExpired:
+                process.kill()
         executor.shutdown()
         player.destroy_node()
         rclpy.shutdown(context=context)
-    return {'front_end': front_end, 'cameras': len(rig.cameras), 'threads': threads,
-            'frames': frames, 'rate_hz': round(frames / wall, 2),
-            'median_frame_ms': round(1e3 * statistics.median(times), 1),
-            'node_cpu_ms_per_frame': round(1e3 * cpu / frames, 1)}
+    latency = statistics.median(answered[t] - sent_at[t] for t in stamps[warmup:])
+    record = {'front_end': front_end, 'cameras': len(rig.cameras), 'threads': threads,
+              'pipelined': pipelined, 'in_flight': in_flight, 'pinned': pin,
+              'frames': frames, 'rate_hz': round(frames / wall, 2),
+              'median_latency_ms': round(1e3 * latency, 1)}
+    for name, seconds in cpu.items():
+        record[f'{name}_cpu_ms_per_frame'] = round(1e3 * seconds / frames, 1)
+    record['node_cpu_ms_per_frame'] = round(1e3 * sum(cpu.values()) / frames, 1)
+    # What the CPU time allows on an idle machine: one core per process, the slowest bounds.
+    record['cpu_bound_hz'] = round(1e3 / max(record[f'{n}_cpu_ms_per_frame'] for n in cpu), 1)
+    return record
+
+
+def variant(text: str) -> str:
+    """Argument type of --front-ends: 'openpose' or 'movenet', optionally ':<input width>'."""
+    name, _, width = text.partition(':')
+    if name not in ('openpose', 'movenet') or (width and not width.isdigit()):
+        raise argparse.ArgumentTypeError(f'{text!r}: expected openpose or movenet[:width]')
+    return text
+
+
+def format_node_record(record: dict, layout: str) -> str:
+    """One printed line of a node_rate record."""
+    cpu = ', '.join(f"{name} {record[f'{name}_cpu_ms_per_frame']:.0f}"
+                    for name in ('part_fields', 'tracker')
+                    if f'{name}_cpu_ms_per_frame' in record)
+    return (f"  {record['front_end']:11s} {record['cameras']} cameras {layout:8s}: "
+            f"{record['rate_hz']:6.2f} Hz (median latency {record['median_latency_ms']:.0f} ms; "
+            f"CPU ms per frame {cpu}; CPU bound {record['cpu_bound_hz']:.1f} Hz; load "
+            f"{record['load_average']})")
 
 
 def main(argv=None) -> int:
@@ -197,8 +340,16 @@ def main(argv=None) -> int:
     parser.add_argument('--node-warmup', type=int, default=5)
     parser.add_argument('--node-repeats', type=int, default=1)
     parser.add_argument('--node-threads', type=int, default=2)
-    parser.add_argument('--front-ends', nargs='+', choices=FRONT_ENDS, default=list(FRONT_ENDS))
+    parser.add_argument('--front-ends', nargs='+', type=variant, default=list(FRONT_ENDS),
+                        help='openpose or movenet, each optionally :input width')
     parser.add_argument('--no-node', action='store_true', help='front ends alone only')
+    parser.add_argument('--layouts', nargs='+', choices=LAYOUTS, default=list(LAYOUTS),
+                        help='single: the tracker node in image mode; pipeline: a part_fields '
+                        'node feeding the tracker node')
+    parser.add_argument('--in-flight', type=int, default=2,
+                        help='frames sent ahead of the skeletons (1: lock step)')
+    parser.add_argument('--pin', action='store_true',
+                        help='each node process on a core of its own')
     parser.add_argument('--quick', action='store_true',
                         help='3 repeats, 15 node frames, 3 cameras for the node')
     parser.add_argument('--json', type=Path, default=None)
@@ -233,23 +384,35 @@ def main(argv=None) -> int:
             print(f'{t:7d} {c:7d} ' + ''.join(f'{cell:>22s}' for cell in cells))
     result = {'front_end': rows, 'node': [], 'load_average': os.getloadavg()[0],
               'image_size': image_size}
+    if any(split(fe)[0] == 'movenet' for fe in args.front_ends):
+        result['keypoints'] = keypoint_accuracy(ACCURACY_VARIANTS, ensure_movenet_model(),
+                                                scene, range(0, scene.num_frames, 7))
+        print('movenet keypoints by input size (image pixels; noses: projected ground truth, '
+              'within 15 px; all keypoints: distance to those of the 256 input):')
+        for row in result['keypoints']:
+            print(f"  {row['front_end']:11s} input {row['input'][0]}x{row['input'][1]}: noses "
+                  f"{row['noses_found']}/{row['noses_total']}, median error "
+                  f"{row['nose_error_px']} px; keypoints vs 256: median {row['vs_256_median_px']}"
+                  f" px, p95 {row['vs_256_p95_px']} px")
     if not args.no_node:
-        print(f'tracker node, image mode, lock step, {args.node_frames} frames, '
-              f'num_threads {args.node_threads}:')
+        print(f'nodes, images in, skeletons out, {args.node_frames} frames, '
+              f'{args.in_flight} in flight, num_threads {args.node_threads}'
+              f'{", pinned" if args.pin else ""} (CPU bound: 1000 / CPU ms per frame of the '
+              'busiest process, the rate of an idle machine with a core per process):')
         with tempfile.TemporaryDirectory() as scratch:
             for _ in range(args.node_repeats):
                 for c in node_cameras:
                     sub = make_billboard_scene(num_cameras=c, image_size=image_size,
                                                num_frames=args.node_frames + args.node_warmup)
                     for fe in args.front_ends:
-                        record = node_rate(fe, models[fe], sub, args.node_frames,
-                                           args.node_warmup, args.node_threads, Path(scratch))
-                        record['load_average'] = round(os.getloadavg()[0], 1)
-                        result['node'].append(record)
-                        print(f"  {fe:9s} {c} cameras: {record['rate_hz']:6.2f} Hz "
-                              f"(median frame {record['median_frame_ms']:.0f} ms, node CPU "
-                              f"{record['node_cpu_ms_per_frame']:.0f} ms per frame; load "
-                              f"{record['load_average']})")
+                        for layout in args.layouts:
+                            record = node_rate(fe, models[fe], sub, args.node_frames,
+                                               args.node_warmup, args.node_threads,
+                                               Path(scratch), layout == 'pipeline',
+                                               args.in_flight, args.pin)
+                            record['load_average'] = round(os.getloadavg()[0], 1)
+                            result['node'].append(record)
+                            print(format_node_record(record, layout))
     if args.json:
         args.json.write_text(json.dumps(result, indent=1))
     return 0
