@@ -343,6 +343,8 @@ def main(argv=None) -> int:
     parser.add_argument('--front-ends', nargs='+', type=variant, default=list(FRONT_ENDS),
                         help='openpose or movenet, each optionally :input width')
     parser.add_argument('--no-node', action='store_true', help='front ends alone only')
+    parser.add_argument('--node-front-ends', nargs='+', type=variant, default=None,
+                        help='front ends of the node runs (default: --front-ends)')
     parser.add_argument('--layouts', nargs='+', choices=LAYOUTS, default=list(LAYOUTS),
                         help='single: the tracker node in image mode; pipeline: a part_fields '
                         'node feeding the tracker node')
@@ -361,7 +363,8 @@ def main(argv=None) -> int:
         args.repeats, args.node_frames, node_cameras = 3, 15, (3,)
     try:
         models = {fe: (ensure_default_model() if split(fe)[0] == 'openpose'
-                       else ensure_movenet_model()) for fe in args.front_ends}
+                       else ensure_movenet_model())
+                  for fe in dict.fromkeys(args.front_ends + (args.node_front_ends or []))}
     except ModelUnavailable as err:
         print(f'error: {err}', file=sys.stderr)
         return 1
@@ -370,7 +373,8 @@ def main(argv=None) -> int:
           f'{image_size[1]}; medians of {args.repeats}, interleaved')
     scene = make_billboard_scene(num_cameras=max(CAMERAS), image_size=image_size,
                                  num_frames=max(args.node_frames + args.node_warmup, 2))
-    rows = time_front_ends(models, scene.images(0), CAMERAS, THREADS, args.repeats)
+    rows = time_front_ends({fe: models[fe] for fe in args.front_ends}, scene.images(0), CAMERAS,
+                           THREADS, args.repeats)
     print('front end alone: ms per frame, wall (CPU)')
     header = 'threads cameras ' + ''.join(f'{fe:>22s}' for fe in args.front_ends)
     print(header)
@@ -404,7 +408,7 @@ def main(argv=None) -> int:
                 for c in node_cameras:
                     sub = make_billboard_scene(num_cameras=c, image_size=image_size,
                                                num_frames=args.node_frames + args.node_warmup)
-                    for fe in args.front_ends:
+                    for fe in args.node_front_ends or args.front_ends:
                         for layout in args.layouts:
                             record = node_rate(fe, models[fe], sub, args.node_frames,
                                                args.node_warmup, args.node_threads,

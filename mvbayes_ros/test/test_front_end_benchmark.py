@@ -1,0 +1,66 @@
+# Copyright 2026 mvbayes_ros maintainers
+# SPDX-License-Identifier: MIT
+"""tools/front_end_benchmark: the node layouts it starts are the ones it says (nothing runs).
+
+The single layout is the tracker node in image mode; the pipeline layout a part_fields node
+with the front end feeding the tracker node in its part_fields mode. Every -p the benchmark
+passes must be a parameter the node declares (a misspelt one would stop the node at start),
+and the chosen front end and input width must reach the node that runs the network.
+"""
+import argparse
+from pathlib import Path
+
+from mvbayes_ros.ros import part_fields_node
+from mvbayes_ros.ros.parameters import all_parameter_specs
+from mvbayes_ros.tools.front_end_benchmark import node_commands, variant
+import pytest
+
+CAMERAS = ['0', '1', '2']
+
+
+def _parameters(command):
+    values = {}
+    for flag, item in zip(command, command[1:]):
+        if flag == '-p':
+            name, _, value = item.partition(':=')
+            values[name] = value
+    return values
+
+
+def _module(command):
+    return command[command.index('-m') + 1]
+
+
+def test_single_layout_is_the_tracker_node_in_image_mode():
+    commands = node_commands('movenet:192', Path('m.onnx'), CAMERAS, Path('c.json'), 1, False)
+    assert list(commands) == ['tracker']
+    tracker = _parameters(commands['tracker'])
+    assert _module(commands['tracker']) == 'mvbayes_ros.ros.tracker_node'
+    assert tracker['input_mode'] == 'images'
+    assert tracker['part_network'] == 'movenet'
+    assert tracker['part_network_input_width'] == '192'
+    assert tracker['part_network_model_path'] == 'm.onnx'
+    declared = {spec.name for spec in all_parameter_specs()}
+    assert set(tracker) <= declared, set(tracker) - declared
+
+
+def test_pipeline_layout_runs_the_front_end_in_a_part_fields_node():
+    commands = node_commands('movenet:192', Path('m.onnx'), CAMERAS, Path('c.json'), 1, True)
+    assert list(commands) == ['part_fields', 'tracker']
+    producer = _parameters(commands['part_fields'])
+    tracker = _parameters(commands['tracker'])
+    assert _module(commands['part_fields']) == 'mvbayes_ros.ros.part_fields_node'
+    assert producer['part_network'] == 'movenet' and producer['input_width'] == '192'
+    assert producer['cameras'] == tracker['cameras'] == "['0', '1', '2']"
+    assert 'input_mode' not in tracker and 'part_network' not in tracker  # part_fields mode
+    declared = {spec.name for spec in part_fields_node.PARAMETERS}
+    assert set(producer) <= declared, set(producer) - declared
+    declared = {spec.name for spec in all_parameter_specs()}
+    assert set(tracker) <= declared, set(tracker) - declared
+
+
+def test_front_end_variants_are_checked():
+    assert variant('movenet:160') == 'movenet:160'
+    for bad in ('posenet', 'movenet:wide'):
+        with pytest.raises(argparse.ArgumentTypeError):
+            variant(bad)
