@@ -24,9 +24,10 @@ Run as ``part_network_benchmark --compare`` (or this module). Images: a photo-bi
    of the skeletons (2, default: a pipeline's stages overlap; 1: lock step, the latency of
    the chain); ``--pin`` puts each process on a core of its own. Printed: frames per second
    over ``--node-frames`` frames after a warm-up (wall clock), the median latency (images
-   sent -> skeletons back), each node process's CPU time per frame, and the CPU bound: 1000
-   / the busiest process's CPU ms per frame, the rate an idle machine with a core per process
-   would reach.
+   sent -> skeletons back), each node process's CPU time per frame (its share of a core while
+   idle, measured for IDLE_SECONDS before the clock starts, taken out and shown apart), and
+   the CPU bound: the rate at which the busiest process would fill its core on an idle
+   machine with a core per process, (1 - idle share) / CPU per frame.
 
 On a shared machine wall times follow the load (printed); CPU times per frame at 1 thread
 stay meaningful. The node runs are interleaved too (layout, front end, then cameras),
@@ -58,6 +59,7 @@ CAMERAS = (1, 3, 5)
 THREADS = (1, 2)
 NODE_CAMERAS = (3, 5)
 LAYOUTS = ('single', 'pipeline')
+IDLE_SECONDS = 3.0  # how long the idle CPU share of the nodes is measured
 ACCURACY_VARIANTS = ('movenet', 'movenet:224', 'movenet:192', 'movenet:160')
 UPPER_BODY = ('tracker.min_joints:=4', 'tracker.trigger_threshold:=0.2',
               'tracker.kill_threshold:=0.1')
@@ -184,7 +186,7 @@ def node_commands(front_end: str, model: Path, camera_names: Sequence[str], cali
                     *_front_end_parameters(front_end, model, threads)]
         return {'tracker': _node_command('mvbayes_ros.ros.tracker_node', tracker)}
     producer = [cameras, f'input_width:={width}', 'input_reliability:=reliable',
-                'input_depth:=2', 'encoding:=uint8', 'batch_wait:=0.5',
+                'input_depth:=2', 'encoding:=uint8',
                 *_front_end_parameters(front_end, model, threads)]
     return {'part_fields': _node_command('mvbayes_ros.ros.part_fields_node', producer),
             'tracker': _node_command('mvbayes_ros.ros.tracker_node', tracker)}
@@ -275,6 +277,7 @@ def node_rate(front_end: str, model: Path, scene, frames: int, warmup: int, thre
         for k, stamp_ns in enumerate(stamps):
             if k == warmup:
                 wait_for(stamps[k - 1], 30)  # the warm-up drains before the clock starts
+                idle = _idle_cpu_share(processes, executor, IDLE_SECONDS)
                 cpu_start = {n: _cpu_seconds(p.pid) for n, p in processes.items()}
                 wall_start = time.perf_counter()
             if k - in_flight >= 0 and not wait_for(stamps[k - in_flight], 30):
@@ -304,12 +307,30 @@ def node_rate(front_end: str, model: Path, scene, frames: int, warmup: int, thre
               'pipelined': pipelined, 'in_flight': in_flight, 'pinned': pin,
               'frames': frames, 'rate_hz': round(frames / wall, 2),
               'median_latency_ms': round(1e3 * latency, 1)}
+    # A node's CPU time is a share of a core spent whatever the rate (timers, DDS, diagnostics)
+    # plus a cost per frame; at the slow rates of a loaded machine the first would inflate the
+    # second, so it is measured apart, on the idle nodes, and taken out.
+    bounds = []
     for name, seconds in cpu.items():
-        record[f'{name}_cpu_ms_per_frame'] = round(1e3 * seconds / frames, 1)
+        per_frame = max(seconds - idle[name] * wall, 1e-6) / frames
+        record[f'{name}_cpu_ms_per_frame'] = round(1e3 * per_frame, 1)
+        record[f'{name}_idle_cpu_percent'] = round(100 * idle[name], 1)
+        bounds.append(max(1.0 - idle[name], 0.0) / per_frame)
     record['node_cpu_ms_per_frame'] = round(1e3 * sum(cpu.values()) / frames, 1)
-    # What the CPU time allows on an idle machine: one core per process, the slowest bounds.
-    record['cpu_bound_hz'] = round(1e3 / max(record[f'{n}_cpu_ms_per_frame'] for n in cpu), 1)
+    # What the CPU time allows on an idle machine with one core per process: the busiest bounds.
+    record['cpu_bound_hz'] = round(min(bounds), 1)
     return record
+
+
+def _idle_cpu_share(processes: Dict[str, subprocess.Popen], executor,
+                    seconds: float) -> Dict[str, float]:
+    """Share of a core each process spends while no images arrive (spinning the player)."""
+    start = {n: _cpu_seconds(p.pid) for n, p in processes.items()}
+    began = time.perf_counter()
+    while time.perf_counter() - began < seconds:
+        executor.spin_once(timeout_sec=0.05)
+    wall = time.perf_counter() - began
+    return {n: (_cpu_seconds(p.pid) - start[n]) / wall for n, p in processes.items()}
 
 
 def variant(text: str) -> str:
@@ -322,7 +343,8 @@ def variant(text: str) -> str:
 
 def format_node_record(record: dict, layout: str) -> str:
     """One printed line of a node_rate record."""
-    cpu = ', '.join(f"{name} {record[f'{name}_cpu_ms_per_frame']:.0f}"
+    cpu = ', '.join(f"{name} {record[f'{name}_cpu_ms_per_frame']:.0f} "
+                    f"(+ {record[f'{name}_idle_cpu_percent']:.0f}% idle)"
                     for name in ('part_fields', 'tracker')
                     if f'{name}_cpu_ms_per_frame' in record)
     return (f"  {record['front_end']:11s} {record['cameras']} cameras {layout:8s}: "
@@ -401,8 +423,8 @@ def main(argv=None) -> int:
     if not args.no_node:
         print(f'nodes, images in, skeletons out, {args.node_frames} frames, '
               f'{args.in_flight} in flight, num_threads {args.node_threads}'
-              f'{", pinned" if args.pin else ""} (CPU bound: 1000 / CPU ms per frame of the '
-              'busiest process, the rate of an idle machine with a core per process):')
+              f'{", pinned" if args.pin else ""}; CPU per frame without the idle share, and the '
+              'CPU bound: the rate at which the busiest process fills its core):')
         with tempfile.TemporaryDirectory() as scratch:
             for _ in range(args.node_repeats):
                 for c in node_cameras:
