@@ -240,7 +240,11 @@ class PartFieldsNode(Node):
         except InvalidTopicNameException as err:
             raise StartupError(f'invalid camera namespace: {err}') from err
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
-        self.create_timer(max(0.002, min(0.02, self.batch_wait / 2 or 0.005)), self._on_timer)
+        # Armed only while a partial batch waits: always running (every 5 ms at the default
+        # batch_wait) it kept an idle node at 17% of a core, the core the tracker needs.
+        self._batch_timer = self.create_timer(
+            max(0.002, min(0.02, self.batch_wait / 2 or 0.005)), self._on_timer)
+        self._batch_timer.cancel()
         self.create_timer(values['diagnostics_period'], self._publish_diagnostics)
         down = f', {self.downsample}x stride' if self.downsample > 1 else ''
         self.get_logger().info(
@@ -290,6 +294,11 @@ class PartFieldsNode(Node):
                                                for q in self._queues.values()]
             self._run_batch(batch)
             now = time.monotonic()
+        waiting = any(self._queues.values())
+        if waiting and self._batch_timer.is_canceled():
+            self._batch_timer.reset()
+        elif not waiting and not self._batch_timer.is_canceled():
+            self._batch_timer.cancel()
 
     def _run_batch(self, batch: List[Optional[_Pending]]):
         start = time.perf_counter()

@@ -24,10 +24,10 @@ Run as ``part_network_benchmark --compare`` (or this module). Images: a photo-bi
    of the skeletons (2, default: a pipeline's stages overlap; 1: lock step, the latency of
    the chain); ``--pin`` puts each process on a core of its own. Printed: frames per second
    over ``--node-frames`` frames after a warm-up (wall clock), the median latency (images
-   sent -> skeletons back), each node process's CPU time per frame (its share of a core while
-   idle, measured for IDLE_SECONDS before the clock starts, taken out and shown apart), and
-   the CPU bound: the rate at which the busiest process would fill its core on an idle
-   machine with a core per process, (1 - idle share) / CPU per frame.
+   sent -> skeletons back), each node process's CPU time per frame and, beside it, its share
+   of a core while idle (measured for IDLE_SECONDS before the clock starts), and the CPU
+   bound: 1000 / the busiest process's CPU ms per frame, the rate an idle machine with a
+   core per process would reach.
 
 On a shared machine wall times follow the load (printed); CPU times per frame at 1 thread
 stay meaningful. The node runs are interleaved too (layout, front end, then cameras),
@@ -307,18 +307,15 @@ def node_rate(front_end: str, model: Path, scene, frames: int, warmup: int, thre
               'pipelined': pipelined, 'in_flight': in_flight, 'pinned': pin,
               'frames': frames, 'rate_hz': round(frames / wall, 2),
               'median_latency_ms': round(1e3 * latency, 1)}
-    # A node's CPU time is a share of a core spent whatever the rate (timers, DDS, diagnostics)
-    # plus a cost per frame; at the slow rates of a loaded machine the first would inflate the
-    # second, so it is measured apart, on the idle nodes, and taken out.
-    bounds = []
+    # CPU per frame is the whole CPU time of the process over the timed frames; its share of a
+    # core while idle (timers, DDS, diagnostics; measured before the clock starts) is shown
+    # beside it, as at the slow rates of a loaded machine it inflates the time per frame.
     for name, seconds in cpu.items():
-        per_frame = max(seconds - idle[name] * wall, 1e-6) / frames
-        record[f'{name}_cpu_ms_per_frame'] = round(1e3 * per_frame, 1)
+        record[f'{name}_cpu_ms_per_frame'] = round(1e3 * seconds / frames, 1)
         record[f'{name}_idle_cpu_percent'] = round(100 * idle[name], 1)
-        bounds.append(max(1.0 - idle[name], 0.0) / per_frame)
     record['node_cpu_ms_per_frame'] = round(1e3 * sum(cpu.values()) / frames, 1)
     # What the CPU time allows on an idle machine with one core per process: the busiest bounds.
-    record['cpu_bound_hz'] = round(min(bounds), 1)
+    record['cpu_bound_hz'] = round(1e3 / max(record[f'{n}_cpu_ms_per_frame'] for n in cpu), 1)
     return record
 
 
@@ -344,7 +341,7 @@ def variant(text: str) -> str:
 def format_node_record(record: dict, layout: str) -> str:
     """One printed line of a node_rate record."""
     cpu = ', '.join(f"{name} {record[f'{name}_cpu_ms_per_frame']:.0f} "
-                    f"(+ {record[f'{name}_idle_cpu_percent']:.0f}% idle)"
+                    f"(idle {record[f'{name}_idle_cpu_percent']:.0f}%)"
                     for name in ('part_fields', 'tracker')
                     if f'{name}_cpu_ms_per_frame' in record)
     return (f"  {record['front_end']:11s} {record['cameras']} cameras {layout:8s}: "
@@ -423,8 +420,8 @@ def main(argv=None) -> int:
     if not args.no_node:
         print(f'nodes, images in, skeletons out, {args.node_frames} frames, '
               f'{args.in_flight} in flight, num_threads {args.node_threads}'
-              f'{", pinned" if args.pin else ""}; CPU per frame without the idle share, and the '
-              'CPU bound: the rate at which the busiest process fills its core):')
+              f'{", pinned" if args.pin else ""}; CPU per frame (idle: the share of a core while '
+              'no images come); CPU bound: 1000 / CPU ms per frame of the busiest process):')
         with tempfile.TemporaryDirectory() as scratch:
             for _ in range(args.node_repeats):
                 for c in node_cameras:
