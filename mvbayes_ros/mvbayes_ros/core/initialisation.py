@@ -19,6 +19,7 @@ from .cameras import CameraRig
 from .caps import strongest_rows
 from .generation import complete_with_template
 from .local_maxima import max_3x3, strongest_local_maxima  # noqa: F401 (max_3x3: API)
+from .multiview_joints import consolidate_joint
 from .observation import FrameObservation
 from .skeleton import LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
 from .triangulation import epipolar_distance, reprojection_error, triangulate_dlt
@@ -102,8 +103,7 @@ class PoseInitialiser:
                             self.config.max_peaks_per_map)
         if peak_filter is not None:
             peaks = peak_filter(peaks)
-        points = self.triangulate(peaks, obs.present)
-        joints = [self.cluster(p) for p in points]
+        joints = self.joint_points(peaks, obs.present)
         people = self.assemble(obs, joints)
         return self.score(obs, people)
 
@@ -112,10 +112,17 @@ class PoseInitialiser:
 
         At most max_points_per_joint points per joint (the heaviest): clustering is quadratic.
         """
+        return [points for points, _ in self.pair_points(peaks, present)[1]]
+
+    def pair_points(self, peaks: np.ndarray, present: np.ndarray):
+        """Undistorted peak pixels (P, 2), and per joint (points (M, 4), generators (M, 2)).
+
+        generators: the rows of `peaks` whose pair triangulated each point.
+        """
         cfg = self.config
-        per_joint = [[] for _ in range(NUM_JOINTS)]
+        empty = [(np.zeros((0, 4)), np.zeros((0, 2), int)) for _ in range(NUM_JOINTS)]
         if len(peaks) == 0:
-            return [np.zeros((0, 4)) for _ in range(NUM_JOINTS)]
+            return np.zeros((0, 2)), empty
         cams = peaks[:, 0].astype(int)
         undistorted = peaks[:, 2:4].copy()
         for c in np.unique(cams):
@@ -135,7 +142,7 @@ class PoseInitialiser:
                 continue
             matches.append((a, b, ia[pa], ib[pb]))
         if not matches:
-            return [np.zeros((0, 4)) for _ in range(NUM_JOINTS)]
+            return undistorted, empty
         # One DLT for the matches of all pairs: each point's SVD is its own, so the result
         # is the per-pair one, without a batch of small numpy calls per pair.
         projections = self.rig.projection_matrices
@@ -146,6 +153,7 @@ class PoseInitialiser:
             np.repeat(np.stack([projections[a] for a, _, _, _ in matches]), counts, axis=0),
             np.repeat(np.stack([projections[b] for _, b, _, _ in matches]), counts, axis=0),
             undistorted[all_a], undistorted[all_b])
+        per_joint = [[] for _ in range(NUM_JOINTS)]
         for (a, b, ia, ib), xyz in zip(matches, np.split(xyz_all, np.cumsum(counts)[:-1])):
             proj_a, proj_b = projections[a], projections[b]
             err = np.maximum(reprojection_error(proj_a, xyz, undistorted[ia]),
@@ -158,9 +166,41 @@ class PoseInitialiser:
             joint = peaks[ia, 1].astype(int)
             for jt in np.unique(joint[ok]):
                 sel = ok & (joint == jt)
-                per_joint[jt].append(np.hstack([xyz[sel], weight[sel, None]]))
-        points = [np.vstack(p) if p else np.zeros((0, 4)) for p in per_joint]
-        return [p[strongest_rows(p[:, 3], cfg.max_points_per_joint)] for p in points]
+                per_joint[jt].append((np.hstack([xyz[sel], weight[sel, None]]),
+                                      np.stack([ia[sel], ib[sel]], 1)))
+        result = []
+        for found in per_joint:
+            if not found:
+                result.append(empty[0])
+                continue
+            points = np.vstack([p for p, _ in found])
+            generators = np.vstack([g for _, g in found])
+            kept = strongest_rows(points[:, 3], cfg.max_points_per_joint)
+            result.append((points[kept], generators[kept]))
+        return undistorted, result
+
+    def joint_points(self, peaks: np.ndarray, present: np.ndarray):
+        """Per joint, the (K, 4) 3D joints [x, y, z, weight] that limb assembly starts from.
+
+        Pairwise points, merged by the peaks they share (`multiview_joints`, when
+        `multiview_joints` is on), then clustered with eps_j.
+        """
+        if not self.config.multiview_joints:
+            return [self.cluster(p) for p in self.triangulate(peaks, present)]
+        undistorted, per_joint = self.pair_points(peaks, present)
+        joint_of_peak = peaks[:, 1].astype(int) if len(peaks) else np.zeros(0, int)
+        projections = self.rig.projection_matrices
+        merged = []
+        for jt, (points, generators) in enumerate(per_joint):
+            if len(points) > 1:
+                rows = np.flatnonzero(joint_of_peak == jt)
+                local = np.full(len(peaks), -1)
+                local[rows] = np.arange(len(rows))
+                points = consolidate_joint(
+                    points, local[generators], undistorted[rows], peaks[rows, 0].astype(int),
+                    projections, np.asarray(present, bool), self.config.reprojection_threshold_px)
+            merged.append(self.cluster(points))
+        return merged
 
     def cluster(self, points: np.ndarray) -> np.ndarray:
         """Merge redundant 3D points (Ward clustering, threshold eps_j) -> (K, 4) means.

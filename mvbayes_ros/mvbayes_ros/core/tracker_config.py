@@ -109,6 +109,11 @@ class TrackerConfig:
     cluster_linkage: str = 'ward'
     """Linkage of the agglomerative clustering: 'ward' (the authors'), 'average', 'complete',
     'single' or 'centroid' (scipy.cluster.hierarchy.linkage methods)."""
+    multiview_joints: bool = True
+    """Initialisation merges the pairwise 3D points of a joint that share detected peaks in
+    two views into one point triangulated from all its views, before eps_j clustering (off:
+    Ward clustering alone, the paper's). Redundant points 5-20 cm apart otherwise split a
+    person into fragments that limb assembly cannot join (docs/initialisation.md)."""
     paf_threshold: float = 0.5
     """Minimum PAF support (mean of the two best views' line integrals) to connect a limb."""
     min_joints: int = 5
