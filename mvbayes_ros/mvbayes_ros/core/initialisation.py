@@ -231,9 +231,10 @@ class PoseInitialiser:
                 continue
             length = np.linalg.norm(pa[:, None, :3] - pb[None, :, :3], axis=-1)
             lo, hi = self.limb_range[limb]
-            score = self.limb_paf_score(obs, limb, pa[:, :3], pb[:, :3])
+            score, support = self.limb_paf_score(obs, limb, pa[:, :3], pb[:, :3])
             score[(length < lo) | (length > hi)] = -1.0
-            order = np.argsort(-score, axis=None)
+            support[score < cfg.paf_threshold] = -1.0
+            order = np.argsort(-(support if cfg.limbs_by_all_views else score), axis=None)
             used_a, used_b = set(), set()
             for flat in order:
                 ia, ib = divmod(int(flat), len(pb))
@@ -285,7 +286,13 @@ class PoseInitialiser:
         return distance <= 2.0 * self.config.cluster_distance
 
     def limb_paf_score(self, obs: FrameObservation, limb: int, pa: np.ndarray, pb: np.ndarray):
-        """PAF support of every 3D segment pa[i]-pb[k]: mean of the best two cameras' integrals."""
+        """PAF support of every 3D segment pa[i]-pb[k]: (na, nb) twice.
+
+        The mean of the best two cameras' integrals (the connection test), and the limb's
+        term of Eq. 7 over all present cameras, sqrt(sum of squared integrals) (the greedy
+        order with `limbs_by_all_views`): a segment between chance matches of two views
+        fits those two views' fields as well as a person's limb, and only the others tell.
+        """
         device = obs.device
         a = torch.as_tensor(pa, dtype=torch.float32, device=device)
         b = torch.as_tensor(pb, dtype=torch.float32, device=device)
@@ -296,7 +303,8 @@ class PoseInitialiser:
         ub = uv_b[:, None, :].expand(-1, na, nb, 2).reshape(obs.num_cameras, -1, 1, 2)
         integral = obs.paf_integral(ua, ub, limbs=[limb])[..., 0]   # (C, na*nb)
         best = obs.best_two_views(integral).mean(0)
-        return best.reshape(na, nb).cpu().numpy()
+        all_views = (integral.square() * obs.present_t[:, None]).sum(0).sqrt()
+        return best.reshape(na, nb).cpu().numpy(), all_views.reshape(na, nb).cpu().numpy()
 
     def score(self, obs: FrameObservation, assembled):
         """Eq. 7 over all cameras for every candidate; limbs with a missing joint score 0."""

@@ -114,6 +114,11 @@ class TrackerConfig:
     two views into one point triangulated from all its views, before eps_j clustering (off:
     Ward clustering alone, the paper's). Redundant points 5-20 cm apart otherwise split a
     person into fragments that limb assembly cannot join (docs/initialisation.md)."""
+    limbs_by_all_views: bool = True
+    """Greedy limb assembly takes the limbs in the order of their Eq. 7 term over all views
+    (off: of the mean of the best two views' PAF integrals, which then still decides
+    whether a limb connects at all). A limb to a chance match of two views' peaks fits those
+    two views as well as the person's own limb (docs/initialisation.md)."""
     paf_threshold: float = 0.5
     """Minimum PAF support (mean of the two best views' line integrals) to connect a limb."""
     min_joints: int = 5
