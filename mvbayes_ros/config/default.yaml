@@ -89,6 +89,7 @@
       cluster_distance: 0.05
       cluster_linkage: ward
       multiview_joints: true
+      limbs_by_all_views: true
       paf_threshold: 0.5
       min_joints: 5
       pose_distance_threshold: 0.3

@@ -70,3 +70,26 @@ def test_every_person_is_one_whole_candidate_despite_pixel_noise(seed):
         best = candidates[int(np.argmin(error))]
         assert best.visible.all()
         assert min(error) < 0.02
+
+
+def test_limbs_go_to_the_person_all_views_support():
+    # Detections with the real Shelf statistics (false peaks, cross-person limb scores): a
+    # limb to a chance match fits two views' fields as well as the person's own. Ordered by
+    # the best two views, these 8 people's best candidates had 20 joints more than 10 cm
+    # off; ordered by all views (Eq. 7's limb term), 2.
+    rig = make_ring_rig(5)
+    wrong = 0
+    for seed in (0, 3):
+        scene = SyntheticScene(rig, SceneConfig(num_people=4, num_frames=1,
+                                                detection_model='shelf_measured'), seed=seed)
+        tracker = build_tracker(rig, FAST)
+        frame = scene.frame(0)
+        obs = FrameObservation(frame.fields, tracker.torch_rig, tracker.device,
+                               tracker.config.paf_samples, tracker.config.eps)
+        candidates = [c for c in tracker.initialiser.candidates(obs, obs.conf)
+                      if c.score >= tracker.config.trigger_threshold]
+        for truth in frame.joints:
+            errors = [np.linalg.norm(c.joints - truth, axis=1) for c in candidates]
+            best = errors[int(np.argmin([e.mean() for e in errors]))]
+            wrong += int((best > 0.1).sum())
+    assert wrong <= 5
