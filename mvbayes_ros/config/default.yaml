@@ -88,8 +88,8 @@
       reprojection_threshold_px: 15.0
       cluster_distance: 0.05
       cluster_linkage: ward
-      multiview_joints: true
-      limbs_by_all_views: true
+      multiview_joints: false
+      limbs_by_all_views: false
       paf_threshold: 0.5
       min_joints: 5
       pose_distance_threshold: 0.3

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 FAST = {'num_samples': 100, 'refine_samples': 20, 'motion_model': 'constant_velocity',
-        'pose_generator': 'gaussian', 'subtractor': 'analytic'}
+        'pose_generator': 'gaussian', 'subtractor': 'analytic',
+        'multiview_joints': True, 'limbs_by_all_views': True}
 
 
 def _pairwise(projections, uv, cams):

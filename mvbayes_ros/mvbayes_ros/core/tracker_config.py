@@ -109,16 +109,19 @@ class TrackerConfig:
     cluster_linkage: str = 'ward'
     """Linkage of the agglomerative clustering: 'ward' (the authors'), 'average', 'complete',
     'single' or 'centroid' (scipy.cluster.hierarchy.linkage methods)."""
-    multiview_joints: bool = True
+    multiview_joints: bool = False
     """Initialisation merges the pairwise 3D points of a joint that share detected peaks in
     two views into one point triangulated from all its views, before eps_j clustering (off:
     Ward clustering alone, the paper's). Redundant points 5-20 cm apart otherwise split a
-    person into fragments that limb assembly cannot join (docs/initialisation.md)."""
-    limbs_by_all_views: bool = True
+    person into fragments that limb assembly cannot join. Init only on Shelf: A1 85.96 ->
+    97.95; off by default: with tracking it costs Shelf A3 and synthetic Campus a little
+    (docs/initialisation.md)."""
+    limbs_by_all_views: bool = False
     """Greedy limb assembly takes the limbs in the order of their Eq. 7 term over all views
     (off: of the mean of the best two views' PAF integrals, which then still decides
     whether a limb connects at all). A limb to a chance match of two views' peaks fits those
-    two views as well as the person's own limb (docs/initialisation.md)."""
+    two views as well as the person's own limb. Init only on Shelf, with multiview_joints:
+    A1 97.95 -> 99.74; off by default (docs/initialisation.md)."""
     paf_threshold: float = 0.5
     """Minimum PAF support (mean of the two best views' line integrals) to connect a limb."""
     min_joints: int = 5
