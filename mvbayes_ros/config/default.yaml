@@ -59,6 +59,9 @@
       paf_samples: 10
       eps: 0.1
       resampling: true
+      coverage_pairs: true
+      coverage_margin_px: 10.0
+      coverage_min_fraction: 0.5
       refinement: true
       refine_samples: 50
       joint_std: 0.03

@@ -7,6 +7,7 @@ row, so the whole frame resamples in one call.
 """
 import torch
 
+from .coverage import shares
 from .observation import chunked, FrameObservation
 
 
@@ -51,7 +52,8 @@ def stochastic_universal_sampling(log_weights: torch.Tensor, counts: torch.Tenso
 
 
 def resample_per_pair(obs: FrameObservation, samples: torch.Tensor, state, num_tracks: int,
-                      num_samples: int, generator: torch.Generator, resampling: bool = True):
+                      num_samples: int, generator: torch.Generator, resampling: bool = True,
+                      usable_groups: torch.Tensor = None):
     """Eq. 6-7 per camera pair and SUS of each pair's share, for all tracks at once.
 
     samples (T*N, J, 3), state (T*N, H) or None. Each camera pair of the frame gets an equal
@@ -59,18 +61,23 @@ def resample_per_pair(obs: FrameObservation, samples: torch.Tensor, state, num_t
     Returns the resampled samples and states (hidden states travel with their samples) and
     the camera pair (group index) of every sample, which refinement scores it with. With
     `resampling` off the samples keep their order and each pair a fixed share (ablation).
+    `usable_groups` (T, G) bool (`coverage.covering_groups`): the pairs each track's samples
+    are shared among (None: every pair, Eq. 6).
     """
     n, t = num_samples, num_tracks
     groups = len(obs.groups)
-    counts = split_evenly(n, groups)
-    group_of_sample = torch.repeat_interleave(torch.arange(groups), counts)
-    group_of_sample = group_of_sample.repeat(t).to(obs.device)
+    if usable_groups is None:
+        counts = split_evenly(n, groups).repeat(t)
+    else:
+        counts = shares(usable_groups, n).reshape(-1).cpu()
+    group_of_sample = torch.repeat_interleave(torch.arange(groups).repeat(t), counts)
+    group_of_sample = group_of_sample.to(obs.device)
     if not resampling:
         return samples, state, group_of_sample
     phi = chunked(obs.points_limb_scores, samples, n, 1)        # (C, T*N, L)
     log_w = obs.group_log_scores(phi).reshape(groups, t, n)     # (G, T, N)
     log_w = log_w.permute(1, 0, 2).reshape(t * groups, n)
-    index = stochastic_universal_sampling(log_w, counts.repeat(t), generator)
+    index = stochastic_universal_sampling(log_w, counts, generator)
     offset = torch.repeat_interleave(torch.arange(t, device=obs.device) * n, n)
     index = index + offset
     return samples[index], (None if state is None else state[index]), group_of_sample

@@ -27,6 +27,7 @@ import torch
 
 from .births import initialise
 from .cameras import CameraRig
+from .coverage import covering_groups
 from .field_checks import reject_implausible
 from .fields import FrameFields
 from .initialisation import PoseInitialiser
@@ -96,9 +97,12 @@ class Tracker:
         if self.tracks and frame.present.any():
             samples, state = self._predict()
             timer.lap('predict')
+            usable = covering_groups(obs, samples, len(self.tracks), cfg.num_samples,
+                                     cfg.coverage_margin_px, cfg.coverage_min_fraction) \
+                if cfg.coverage_pairs else None
             samples, state, group_of_sample = resample_per_pair(
                 obs, samples, state, len(self.tracks), cfg.num_samples, self.rng,
-                cfg.resampling)
+                cfg.resampling, usable)
             timer.lap('resample')
             samples = self._refine(obs, samples, group_of_sample, timer)
             self._store(samples, state)

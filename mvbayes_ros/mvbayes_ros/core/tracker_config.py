@@ -25,6 +25,16 @@ class TrackerConfig:
     """The epsilon of Eq. 7 (authors: 0.1); also the floor added to confidences in refinement."""
     resampling: bool = True
     """Importance resampling per camera pair (off: each pair keeps a fixed share, ablation)."""
+    coverage_pairs: bool = True
+    """Share a track's samples only among the camera pairs whose both cameras have it in their
+    image (core.coverage), when two present cameras do (off: every pair, Eq. 6). A camera the
+    person has left says nothing about it; its pairs held their samples by one view or none,
+    and at the edge of coverage the estimate slid outward with the forecast."""
+    coverage_margin_px: float = 10.0
+    """Pixels from the image border within which a projected joint counts as outside."""
+    coverage_min_fraction: float = 0.5
+    """Share of a track's joints that must project inside an image for the camera to cover
+    it."""
     refinement: bool = True
     """Joint refinement by random search (off: ablation)."""
     refine_samples: int = 50
@@ -200,10 +210,14 @@ class TrackerConfig:
                      'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
+        if self.coverage_margin_px < 0:
+            raise ValueError('TrackerConfig.coverage_margin_px must be >= 0')
         if self.exclusion_reach < 0:
             raise ValueError('TrackerConfig.exclusion_reach must be >= 0')
         if not 0.0 <= self.min_ray_descent < 1.0:
             raise ValueError('TrackerConfig.min_ray_descent must be in [0, 1)')
+        if not 0.0 <= self.coverage_min_fraction <= 1.0:
+            raise ValueError('TrackerConfig.coverage_min_fraction must be in [0, 1]')
         if not 0.0 <= self.proposal_fraction <= 1.0:
             raise ValueError('TrackerConfig.proposal_fraction must be in [0, 1]')
         if self.cluster_linkage not in ('ward', 'average', 'complete', 'single', 'centroid'):

@@ -119,6 +119,8 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'num_samples': (1, 20000),
     'paf_samples': (1, 100),
     'eps': (1e-6, 10.0),
+    'coverage_margin_px': (0.0, 500.0),
+    'coverage_min_fraction': (0.0, 1.0),
     'refine_samples': (1, 1000),
     'joint_std': (1e-4, 1.0),
     'joint_std_wide': (1e-4, 2.0),
