@@ -16,8 +16,8 @@ from typing import Dict, Sequence, Tuple
 
 import numpy as np
 
-from ..synthetic import (load_motion_clips, make_ring_rig, NoiseConfig, SceneConfig,
-                         SyntheticScene, continue_motion)
+from ..synthetic import (continue_motion, load_motion_clips, make_ring_rig, NoiseConfig,
+                         SceneConfig, SyntheticScene)
 from ...core.skeleton import JOINT_INDEX
 
 NAME = 'edge_of_coverage'
@@ -154,7 +154,7 @@ def edge_frames(scene: SyntheticScene) -> np.ndarray:
 
 def extra_metrics(scene: SyntheticScene, truth: Sequence[Tuple[np.ndarray, np.ndarray]],
                   predictions: Sequence[Tuple[np.ndarray, np.ndarray]]) -> Dict[str, float]:
-    """The walker at the edge: share of frames with the hip centre within 10 cm, worst errors.
+    """Score the walker at the edge: frames with the hip centre within 10 cm, worst errors.
 
     In every edge frame the walker's track is the prediction nearest the truth (mean joint
     distance at most 0.5 m); a frame without one, or with the track's hips unknown (NaN),
