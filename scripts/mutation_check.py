@@ -32,7 +32,8 @@ TESTS = ['test_core_mechanisms.py',
          'test_core_tracker.py::test_refinement_moves_a_perturbed_joint_back',
          'test_core_proposals.py::test_the_tracker_refinds_a_lost_foot_with_proposals_only',
          'test_core_proposals.py::test_rays_keep_a_track_on_the_one_view_that_sees_a_walker',
-         'test_core_observation.py', 'test_core_body_prior.py', 'test_core_resampling.py']
+         'test_core_observation.py', 'test_core_body_prior.py', 'test_core_resampling.py',
+         'test_core_coverage.py']
 ENV = 'MVBAYES_MUTATION'
 
 
@@ -141,11 +142,18 @@ def _no_reacquire():
     births.reacquirable_track = one_view.reacquirable_track = lambda *args, **kwargs: None
 
 
+def _coverage_never_applied():
+    from mvbayes_ros.core import tracker
+    tracker.covering_groups = lambda *args, **kwargs: None
+
+
 MUTATIONS = {
     # name: (what is switched off or broken, how)
     'fast PAF path: PAF term = 1': (_fast_path_without_paf, 'patch'),
     'resampling: off': (_force(resampling=False), 'setting'),
     'resampling: SUS does nothing': (_resampling_does_nothing, 'patch'),
+    'coverage pairs: off': (_force(coverage_pairs=False), 'setting'),
+    'coverage pairs: never applied': (_coverage_never_applied, 'patch'),
     'GRU forecast ignored': (_gru_forecast_ignored, 'patch'),
     'refinement: off': (_force(refinement=False), 'setting'),
     'refinement: dropped': (_refinement_dropped, 'patch'),
