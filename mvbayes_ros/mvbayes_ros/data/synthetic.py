@@ -342,6 +342,9 @@ class SyntheticScene:
                  clips: Optional[Sequence[np.ndarray]] = None):
         """Lay out the scene: who is present when, and every person's 3D motion."""
         self.rig = rig
+        # The calibration the tracker is given: the true rig, unless a family perturbs it
+        # (`data.miscalibration`); benchmarks build their tracker on this one.
+        self.tracker_rig = rig
         self.config = config or SceneConfig()
         self.seed = int(seed)
         self.clips = list(clips) if clips is not None else load_motion_clips()

@@ -48,10 +48,11 @@ def run_tracker(scene: SyntheticScene, params: dict, confirmed_only: bool = Fals
     """Step a fresh tracker through the scene; return per-frame predictions and ms/frame.
 
     Frames are rendered one at a time (a whole scene's part fields would take gigabytes).
+    The tracker gets the scene's `tracker_rig` (a perturbed calibration) where it has one.
     Tracks in state 'lost' count only with `include_lost`; joints whose sample spread is
     above `max_std` (m) not at all (None: every joint).
     """
-    tracker = make_tracker(scene.rig, params)
+    tracker = make_tracker(getattr(scene, 'tracker_rig', scene.rig), params)
     predictions, times = [], []
     for t in range(len(scene)):
         fields = scene.frame(t).fields
