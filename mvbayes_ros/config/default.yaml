@@ -78,6 +78,7 @@
       proposal_min_pairs: 2
       ray_proposal_radius: 0.3
       claim_radius: 0.1
+      lookup_tolerance_px: 0.0
       floor_depth_gain: 0.3
       floor_frames: 5
       min_ray_descent: 0.15

@@ -70,7 +70,7 @@ class FrameObservation:
     """A frame's part fields on the device, with the lookups of Eq. 6-8."""
 
     def __init__(self, frame: FrameFields, rig: TorchRig, device, paf_samples: int = 10,
-                 eps: float = 0.1):
+                 eps: float = 0.1, tolerance_px: float = 0.0):
         if frame.num_cameras != rig.R.shape[0]:
             raise ValueError(f'frame has {frame.num_cameras} cameras, rig has {rig.R.shape[0]}')
         self.device = device
@@ -82,6 +82,10 @@ class FrameObservation:
         self.paf = torch.as_tensor(frame.paf, dtype=torch.float32, device=device)
         self.num_cameras, self.num_joints, self.height, self.width = self.conf.shape
         self.num_limbs = self.paf.shape[1]
+        # What the pose lookups read: the maps themselves, or their best nearby cell
+        # (`tolerant_fields`); peaks and subtraction keep reading `conf` and `paf`.
+        self.lookup_conf, self.lookup_paf = tolerant_fields(self.conf, self.paf,
+                                                            tolerance_px, frame.stride)
         self.stride = torch.as_tensor(frame.stride, dtype=torch.float32, device=device)
         self.groups = torch.as_tensor(camera_groups(self.present), device=device)
         # Pixel -> grid_sample coordinate (align_corners=True): g = 2 * (u / stride) / (W-1) - 1.
@@ -116,7 +120,7 @@ class FrameObservation:
 
     def joint_confidence(self, uv: torch.Tensor, conf: torch.Tensor = None) -> torch.Tensor:
         """Confidence of joints: uv (C, N, J, 2) pixels -> (C, N, J)."""
-        conf = self.conf if conf is None else conf
+        conf = self.lookup_conf if conf is None else conf
         c, n, j, _ = uv.shape
         values = self.sample_planes(conf[:, :, None], uv.transpose(1, 2))  # (C, J, N, 1)
         return values[..., 0].transpose(1, 2)
@@ -135,7 +139,7 @@ class FrameObservation:
         each segment are built straight in the (camera, limb)-major layout grid_sample wants.
         """
         c, n, l, _ = uv_a.shape
-        paf = self.paf if limbs is None else self.paf[:, limbs]
+        paf = self.lookup_paf if limbs is None else self.lookup_paf[:, limbs]
         delta = (uv_b - uv_a).permute(0, 2, 1, 3)                  # (C, L, N, 2) pixels
         length = delta.norm(dim=-1)
         direction = delta / length.clamp(min=1e-6)[..., None]
@@ -197,7 +201,7 @@ class FrameObservation:
         points_x = ax[..., None] + dx[..., None] * weights          # (C, L, N, U)
         points_y = ay[..., None] + dy[..., None] * weights
         grid = torch.stack([points_x, points_y], -1).reshape(c * l, 1, n * u, 2)
-        field = F.grid_sample(self.paf.reshape(c * l, 2, self.height, self.width), grid,
+        field = F.grid_sample(self.lookup_paf.reshape(c * l, 2, self.height, self.width), grid,
                               mode='bilinear', padding_mode='zeros', align_corners=True)
         field = field.reshape(c, l, 2, n, u)
         # Limb direction in pixels (the grid scales x and y differently).
@@ -215,7 +219,7 @@ class FrameObservation:
     def _planar_confidence(self, gx, gy):
         c, j, n = gx.shape
         grid = torch.stack([gx, gy], -1).reshape(c * j, 1, n, 2)
-        out = F.grid_sample(self.conf.reshape(c * j, 1, self.height, self.width), grid,
+        out = F.grid_sample(self.lookup_conf.reshape(c * j, 1, self.height, self.width), grid,
                             mode='bilinear', padding_mode='zeros', align_corners=True)
         return out.reshape(c, j, n)
 
@@ -267,12 +271,45 @@ class FrameObservation:
     def log_conf(self) -> torch.Tensor:
         """Return log(confidence + eps) maps, cached per frame (refinement compares these)."""
         if self._log_conf is None:
-            self._log_conf = torch.log(self.conf + self.eps)
+            self._log_conf = torch.log(self.lookup_conf + self.eps)
         return self._log_conf
 
     def project(self, points: torch.Tensor):
         """Project (..., 3) to every camera of the frame -> uv (C, ..., 2), depth (C, ...)."""
         return self.rig.project(points)
+
+
+def tolerant_fields(conf: torch.Tensor, paf: torch.Tensor, tolerance_px: float,
+                    stride: float):
+    """Return (conf, paf) where every cell holds the strongest value within `tolerance_px`.
+
+    A calibration a few pixels off projects a joint beside its peak in some views, so the
+    views disagree where the person is and each one's support drops. The maps are read at
+    the best of five points: the cell itself and `tolerance_px` to the left, right, up and
+    down (linear between cells; at most one cell, `stride` pixels); confidences take the
+    highest value, PAFs the vector of the largest magnitude. 0: the maps as they are.
+    Once per frame on the maps; the lookups then cost what they did.
+    """
+    if tolerance_px <= 0:
+        return conf, paf
+    step = min(float(tolerance_px) / float(np.min(stride)), 1.0)   # cells; stride per camera
+
+    def shifted(maps):
+        """The maps (..., H, W) read `step` cells away in the four directions (zeros out)."""
+        padded = F.pad(maps, (1, 1, 1, 1))
+        core = padded[..., 1:-1, 1:-1]
+        out = []
+        for dy, dx in ((0, 1), (0, -1), (1, 0), (-1, 0)):
+            near = padded[..., 1 + dy:padded.shape[-2] - 1 + dy,
+                          1 + dx:padded.shape[-1] - 1 + dx]
+            out.append(torch.lerp(core, near, step))
+        return out
+
+    wide_conf = torch.stack([conf] + shifted(conf)).amax(0)
+    vectors = torch.stack([paf] + shifted(paf))                  # (5, C, L, 2, H, W)
+    best = vectors.norm(dim=3, keepdim=True).argmax(0, keepdim=True)
+    wide_paf = torch.gather(vectors, 0, best.expand((1,) + paf.shape))[0]
+    return wide_conf, wide_paf
 
 
 def chunked(function, samples: torch.Tensor, size: int, dim: int) -> torch.Tensor:

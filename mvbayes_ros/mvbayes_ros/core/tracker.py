@@ -91,7 +91,8 @@ class Tracker:
             self.reset()
         frame, self.rejected_cameras = reject_implausible(frame, cfg)
         timer.lap('field_checks')
-        obs = FrameObservation(frame, self.torch_rig, self.device, cfg.paf_samples, cfg.eps)
+        obs = FrameObservation(frame, self.torch_rig, self.device, cfg.paf_samples, cfg.eps,
+                               cfg.lookup_tolerance_px)
         timer.lap('observe')
         if self.tracks and frame.present.any():
             samples, state = self._predict()

@@ -96,6 +96,11 @@ class TrackerConfig:
     that scores higher has its same joint within this (m, at the joint's depth) in that
     view (0: off). Where rays of different people's parts meet, a 'ghost' pose borrows
     their peaks in two views and lives on; the people's own tracks claim those peaks."""
+    lookup_tolerance_px: float = 0.0
+    """Pose lookups (weights, refinement, scores) read each map at its strongest point within
+    this many pixels (at most one field cell), so that a calibration a few pixels off does
+    not cost a joint its support in some views (`observation.tolerant_fields`); peaks and
+    subtraction read the maps as they are. 0: off, the paper's lookup."""
     tracking: bool = True
     """Off: forget all tracks every frame, i.e. only pose initialisation (ablation)."""
     peak_threshold: float = 0.3

@@ -138,6 +138,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'proposal_min_pairs': (1, 100),
     'ray_proposal_radius': (0.0, 5.0),
     'claim_radius': (0.0, 2.0),
+    'lookup_tolerance_px': (0.0, 64.0),
     'floor_depth_gain': (0.0, 1.0),
     'floor_frames': (1, 100000),
     'min_ray_descent': (0.0, 0.99),

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: MIT
 """A crowd: 10-16 people (the seed draws how many) under four cameras, most there throughout.
 
-The floor grows with the crowd (about 1.5 m^2 a person, as in a busy room), cameras at head
+The floor grows with the crowd (0.8 m^2 a person, a packed room), cameras at head
 height around it, so people hide each other often; a few enter or leave during the scene.
 """
 import numpy as np
@@ -10,12 +10,12 @@ import numpy as np
 from ..synthetic import make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene
 
 NAME = 'crowd'
-DESCRIPTION = '10-16 people (seed draws the count) on a floor of ~1.5 m^2 each, 4 cameras'
+DESCRIPTION = '10-16 people (seed draws the count) on a floor of 0.8 m^2 each, 4 cameras'
 TUNE_SEEDS = (0, 1, 2)
 CHECK_SEEDS = (5, 6, 7)
 DEFAULT_FRAMES = 150
 PEOPLE_RANGE = (10, 16)
-FLOOR_PER_PERSON_M2 = 1.5
+FLOOR_PER_PERSON_M2 = 0.8
 
 
 def crowd_size(seed: int) -> int:
