@@ -72,12 +72,13 @@ def test_benchmarks_build_the_tracker_on_the_scenes_tracker_rig(monkeypatch):
     assert seen == [scene.tracker_rig] and scene.tracker_rig is not scene.rig
 
 
-def test_crowd_draws_ten_to_sixteen_people_who_mostly_stay():
+def test_crowd_draws_ten_to_sixteen_people_and_keeps_most_in_view():
     sizes = {crowd.crowd_size(seed) for seed in range(40)}
     assert min(sizes) == 10 and max(sizes) == 16
     seed = crowd.CHECK_SEEDS[0]
     scene = crowd.make_scene(seed, num_frames=crowd.DEFAULT_FRAMES)
     assert scene.config.num_people == crowd.crowd_size(seed) and len(scene.rig) == 4
     metrics = crowd.extra_metrics(scene, scene.ground_truth(), None)
-    assert metrics['people_in_view_mean'] >= 0.8 * metrics['people']
+    assert metrics['people_in_view_mean'] >= 0.6 * metrics['people']
+    assert metrics['people_in_view_max'] >= 0.9 * metrics['people']
     assert scene.tracker_rig is scene.rig    # a crowd, with the true calibration

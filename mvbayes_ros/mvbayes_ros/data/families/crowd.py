@@ -1,21 +1,25 @@
 # Copyright 2026 mvbayes_ros maintainers
 # SPDX-License-Identifier: MIT
-"""A crowd: 10-16 people (the seed draws how many) under four cameras, most there throughout.
+"""A crowd: the studio with 10-16 people (the seed draws how many) under four cameras.
 
-The floor grows with the crowd (0.8 m^2 a person, a packed room), cameras at head
-height around it, so people hide each other often; a few enter or leave during the scene.
+People come and go (each stays at least 60 of the 150 frames, so about 0.7 times the count is
+in view on average) on a floor of 0.6 m^2 a person, seen from head height, so that they hide
+each other often and new people are born next to tracked ones; each has one 15-frame spell
+in which one camera alone sees them.
 """
 import numpy as np
 
-from ..synthetic import make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene
+from .studio import make_studio_scene
+from ..synthetic import SyntheticScene
 
 NAME = 'crowd'
-DESCRIPTION = '10-16 people (seed draws the count) on a floor of 0.8 m^2 each, 4 cameras'
+DESCRIPTION = ('the studio with 10-16 people (seed draws the count) coming and going on '
+               '0.6 m^2 each, 4 cameras, one one-view spell each')
 TUNE_SEEDS = (0, 1, 2)
 CHECK_SEEDS = (5, 6, 7)
 DEFAULT_FRAMES = 150
 PEOPLE_RANGE = (10, 16)
-FLOOR_PER_PERSON_M2 = 0.8
+FLOOR_PER_PERSON_M2 = 0.6
 
 
 def crowd_size(seed: int) -> int:
@@ -29,17 +33,9 @@ def make_scene(seed: int, detection_model: str = 'shelf_measured',
     """Return the family's scene for `seed` (the family interface of `data.families`)."""
     num_people = crowd_size(seed)
     half_side = 0.5 * np.sqrt(FLOOR_PER_PERSON_M2 * num_people)
-    rig = make_ring_rig(4, radius=half_side + 3.0, height=1.8, image_size=(1032, 776))
-    noise = NoiseConfig(jitter_px=2.0, miss_rate=0.05, false_peaks=0.3, score_range=(0.6, 1.0),
-                        paf_range=(0.6, 1.0), occlusion=True, occlusion_scale=1.2)
-    # Most people stay for the whole scene (a crowd is there, it does not pass by): at least
-    # 80 % of it, so that the average number in view is about 0.9 times the count.
-    config = SceneConfig(num_people=num_people, num_frames=num_frames,
-                         volume=((-half_side, half_side), (-half_side, half_side)),
-                         min_separation=0.5, enter_exit=True,
-                         min_presence=int(0.8 * num_frames), noise=noise,
-                         detection_model=detection_model)
-    return SyntheticScene(rig, config, seed=seed)
+    return make_studio_scene(num_people=num_people, num_cameras=4, num_frames=num_frames,
+                             seed=seed, half_side=half_side, hide_events=1,
+                             detection_model=detection_model)
 
 
 def extra_metrics(scene, truth, predictions) -> dict:
