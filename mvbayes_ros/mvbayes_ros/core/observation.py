@@ -295,7 +295,7 @@ def tolerant_fields(conf: torch.Tensor, paf: torch.Tensor, tolerance_px: float,
     step = min(float(tolerance_px) / float(np.min(stride)), 1.0)   # cells; stride per camera
 
     def shifted(maps):
-        """The maps (..., H, W) read `step` cells away in the four directions (zeros out)."""
+        """Read the maps (..., H, W) `step` cells away in four directions (zeros outside)."""
         padded = F.pad(maps, (1, 1, 1, 1))
         core = padded[..., 1:-1, 1:-1]
         out = []
