@@ -305,10 +305,18 @@ def tolerant_fields(conf: torch.Tensor, paf: torch.Tensor, tolerance_px: float,
             out.append(torch.lerp(core, near, step))
         return out
 
-    wide_conf = torch.stack([conf] + shifted(conf)).amax(0)
-    vectors = torch.stack([paf] + shifted(paf))                  # (5, C, L, 2, H, W)
-    best = vectors.norm(dim=3, keepdim=True).argmax(0, keepdim=True)
-    wide_paf = torch.gather(vectors, 0, best.expand((1,) + paf.shape))[0]
+    # Pairwise maximum and where(): a reduction over a stacked axis (norm, amax, argmax over
+    # dims of a 6-d tensor) was measured 100-1000x slower on the CPU.
+    wide_conf = conf
+    for near in shifted(conf):
+        wide_conf = torch.maximum(wide_conf, near)
+    wide_paf = paf
+    best = paf[:, :, 0].square() + paf[:, :, 1].square()           # (C, L, H, W)
+    for near in shifted(paf):
+        magnitude = near[:, :, 0].square() + near[:, :, 1].square()
+        stronger = magnitude > best
+        wide_paf = torch.where(stronger[:, :, None], near, wide_paf)
+        best = torch.where(stronger, magnitude, best)
     return wide_conf, wide_paf
 
 
