@@ -1,12 +1,11 @@
 # Copyright 2026 mvbayes_ros maintainers
 # SPDX-License-Identifier: MIT
 """The miscalibrated families hand the tracker a rig a little off the truth; the crowd is big."""
-import numpy as np
-
 from mvbayes_ros.data.families import crowd, load_family
 from mvbayes_ros.data.miscalibration import perturbed_rig, reprojection_error
 from mvbayes_ros.data.synthetic import BODY25_FROM_JOINTS14, make_ring_rig
 from mvbayes_ros.tools import tracking_benchmark
+import numpy as np
 
 
 def _angle_deg(r_a, r_b):
