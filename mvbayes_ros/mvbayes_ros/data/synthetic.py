@@ -350,7 +350,8 @@ class SyntheticScene:
         self.presence = self._draw_presence(rng)
         self.trajectories = self._draw_trajectories(rng)  # (N, T, 14, 3)
         self.person_ids = np.arange(self.config.num_people)
-        self._hidden = np.zeros((len(rig), self.config.num_people, self.config.num_frames), bool)
+        self._hidden = np.zeros((len(rig), self.config.num_people, self.config.num_frames,
+                                 NUM_JOINTS), bool)
 
     @classmethod
     def scripted(cls, rig: CameraRig, trajectories: np.ndarray,
@@ -467,9 +468,15 @@ class SyntheticScene:
         """Return the indices of the people present in frame t."""
         return np.nonzero((self.presence[:, 0] <= t) & (t < self.presence[:, 1]))[0]
 
-    def hide(self, person: int, cameras: Sequence[int], frames: Sequence[int]):
-        """Force a person undetected in some cameras over some frames (scripted occlusion)."""
-        self._hidden[np.ix_(list(cameras), [person], list(frames))] = True
+    def hide(self, person: int, cameras: Sequence[int], frames: Sequence[int],
+             joints: Optional[Sequence[int]] = None):
+        """Force a person undetected in some cameras over some frames (scripted occlusion).
+
+        `joints` (indices of the 14-joint model): only those are hidden, as a body part
+        behind furniture is; None hides the whole person.
+        """
+        joints = range(NUM_JOINTS) if joints is None else joints
+        self._hidden[np.ix_(list(cameras), [person], list(frames), list(joints))] = True
 
     def ground_truth(self):
         """Return per frame (person ids, joints (P, 14, 3)) for the evaluators."""
@@ -489,7 +496,7 @@ class SyntheticScene:
         in_view = self.rig.in_image(uv) & (depth > 0.1)
         occluded = self._occlusion(joints, uv, depth) & in_view if noise.occlusion \
             else np.zeros_like(in_view)
-        hidden = self._hidden[:, people, t][..., None]  # scripted, per (camera, person)
+        hidden = self._hidden[:, people, t]  # scripted, per (camera, person, joint)
         missed = rng.random(in_view.shape) < noise.miss_rate
         visible = in_view & ~occluded & ~missed & ~hidden
         uv_noisy = uv + rng.normal(0.0, noise.jitter_px, uv.shape) if noise.jitter_px > 0 else uv
@@ -560,7 +567,7 @@ class SyntheticScene:
         jitter = self.config.noise.jitter_px
         mid_uv, mid_depth = self.rig.project(_hip_centre(frame.joints))
         focal = self.rig.K[:, 0, 0]
-        hidden = self._hidden[:, self.present(frame.index), frame.index]     # (C, P)
+        hidden = self._hidden[:, self.present(frame.index), frame.index]     # (C, P, 14)
         num_people = len(frame.person_ids)
         hips = [_J['left_hip'], _J['right_hip']]
         out = []
@@ -570,21 +577,24 @@ class SyntheticScene:
             depth25 = np.ones((num_people, BODY25_NUM_JOINTS))
             in_view25 = np.zeros((num_people, BODY25_NUM_JOINTS), bool)
             covered25 = np.zeros((num_people, BODY25_NUM_JOINTS), bool)
+            hidden25 = np.zeros((num_people, BODY25_NUM_JOINTS), bool)
             for body25, ours in BODY25_FROM_JOINTS14.items():
                 uv25[:, body25], depth25[:, body25] = uv[cam, :, ours], depth[cam, :, ours]
                 in_view25[:, body25] = frame.in_view[cam, :, ours]
                 covered25[:, body25] = frame.occluded[cam, :, ours]
+                hidden25[:, body25] = hidden[cam, :, ours]
             uv25[:, BODY25_MID_HIP], depth25[:, BODY25_MID_HIP] = mid_uv[cam], mid_depth[cam]
             in_view25[:, BODY25_MID_HIP] = frame.in_view[cam][:, hips].any(axis=1)
             covered25[:, BODY25_MID_HIP] = frame.occluded[cam][:, hips].all(axis=1)
+            hidden25[:, BODY25_MID_HIP] = hidden[cam][:, hips].all(axis=1)
             noisy = uv25 + rng.normal(0.0, jitter, uv25.shape) if jitter > 0 else uv25
-            reported = in_view25 & ~hidden[cam][:, None] \
+            reported = in_view25 & ~hidden25 \
                 & np.all((noisy >= 0) & (noisy <= np.asarray(size) - 1.0), axis=-1)
             people_of = [np.flatnonzero(reported[:, j]) for j in range(BODY25_NUM_JOINTS)]
             out.append(model.detections(
                 rng, [noisy[p, j] for j, p in enumerate(people_of)], people_of,
                 [covered25[p, j] for j, p in enumerate(people_of)], uv25,
-                focal[cam] / np.maximum(depth25, 0.1), in_view25 & ~hidden[cam][:, None], size))
+                focal[cam] / np.maximum(depth25, 0.1), in_view25 & ~hidden25, size))
         return out
 
     def _empty_fields(self, cam):
