@@ -11,6 +11,7 @@ linearly with them:
     refine (Sec. 3.2)                          random search with priors         refinement
                                                + detection proposals             proposals
                                                + floor depth in one-view spells  one_view
+                                               + young tracks' own limbs         young_limbs
     estimate (Sec. 3.4)                        weighted mean, score, visibility  scoring
     manage                                     kill, duplicates                  track
     initialise (Sec. 3.3)                      subtraction, new/re-seeded/       births
@@ -38,6 +39,7 @@ from .resampling import resample_per_pair
 from .scoring import estimate_tracks
 from .track import merge_duplicates, Track, TrackEstimate
 from .tracker_config import TrackerConfig
+from .young_limbs import retake_young_limbs
 
 __all__ = ['Tracker', 'TrackerConfig', 'TrackEstimate']
 
@@ -145,6 +147,9 @@ class Tracker:
                                      self.rig, self.rng, bounds)
             if timer:
                 timer.lap('propose')
+        if cfg.young_track_frames > 0:
+            samples = retake_young_limbs(obs, samples, self.tracks, cfg, self.initialiser,
+                                         self.rng)
         if cfg.floor_depth_gain > 0:
             samples = floor_depth(obs, samples, self.tracks, cfg, self.rig)
         return samples

@@ -79,6 +79,20 @@ class TrackerConfig:
     """A joint that gets no triangulated proposal takes the nearest point on the line of
     sight of a same-joint peak in any view whose ray passes closer than this (m) (0: off):
     in a one-view spell the body otherwise drifts off the one view's peaks."""
+    young_track_frames: int = 15
+    """Tracks younger than this (frames) re-take limb joints from their own pose assembled
+    in each frame's full maps (core.young_limbs; 0: off). A birth from a partial view (an
+    arm over a neighbour, a side hidden) otherwise carries a wrong limb for tens of frames:
+    the detection proposals give a point to the track whose same joint is nearest, often a
+    neighbour's."""
+    young_limb_fraction: float = 0.2
+    """Fraction of a young track's samples that take the limb joints of its own pose."""
+    young_limb_distance: float = 0.1
+    """A young track re-takes a limb joint (and the rest of its chain) that is further than
+    this (m) from its own assembled pose."""
+    young_match_distance: float = 0.15
+    """A pose candidate is a young track's own when its torso joints are this close (mean, m)
+    and nearer to it than to any other track."""
     floor_depth_gain: float = 0.3
     """Where no two views see a track's torso, move the whole track this fraction of the way
     along the line of sight of its lower ankle to where that ray meets the track's own floor
@@ -197,15 +211,19 @@ class TrackerConfig:
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
                      'track_velocity', 'proposal_radius', 'frames_kept_one_view',
                      'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius',
-                     'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
+                     'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames',
+                     'young_track_frames', 'young_limb_distance'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if self.exclusion_reach < 0:
             raise ValueError('TrackerConfig.exclusion_reach must be >= 0')
         if not 0.0 <= self.min_ray_descent < 1.0:
             raise ValueError('TrackerConfig.min_ray_descent must be in [0, 1)')
-        if not 0.0 <= self.proposal_fraction <= 1.0:
-            raise ValueError('TrackerConfig.proposal_fraction must be in [0, 1]')
+        for name in ('proposal_fraction', 'young_limb_fraction'):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f'TrackerConfig.{name} must be in [0, 1]')
+        if not self.young_match_distance > 0:
+            raise ValueError('TrackerConfig.young_match_distance must be > 0')
         if self.cluster_linkage not in ('ward', 'average', 'complete', 'single', 'centroid'):
             raise ValueError(f'TrackerConfig.cluster_linkage: unknown {self.cluster_linkage!r}')
         if self.estimate_weights not in ('joint', 'pose'):
