@@ -93,3 +93,77 @@ def test_joints_the_candidate_lacks_or_a_neighbour_has_are_not_taken():
     assert not found[0, WRIST]
     _, found = limb_targets(centres, [0, -1], [_candidate(pose)], 0.1, exclusion=0.0)
     assert found[0, WRIST]
+
+
+class _Track:
+    def __init__(self, track_id, pose, age, score):
+        self.track_id, self.mean, self.age, self.score = track_id, pose, age, score
+        self.samples = np.repeat(pose[None], 4, axis=0)
+
+
+class _Obs:
+    conf = 'full maps'
+    stride = 8.0
+
+    def project(self, samples):
+        return None, None
+
+
+class _Initialiser:
+    """Finds `candidates` in the full maps only: the subtracted ones hold nobody new."""
+
+    def __init__(self, candidates):
+        self.found = candidates
+
+    def candidates(self, obs, conf, peak_filter=None):
+        return list(self.found) if peak_filter is None else []
+
+
+class _PeakSubtractor:
+    def suppress_peaks(self, peaks, joints_uv_list, stride):
+        return peaks
+
+
+def _births(tracks, candidates, config=None):
+    """Run births.initialise; return the (candidate, track) pairs restarted."""
+    from mvbayes_ros.core.births import initialise
+    restarted = []
+
+    def start_track(candidate, reuse):
+        restarted.append((candidate, reuse))
+        return reuse
+    config = config or TrackerConfig()
+    initialise(_Obs(), tracks, config, _Initialiser(candidates), _PeakSubtractor(), None,
+               start_track)
+    return restarted
+
+
+def test_a_young_track_restarts_from_a_much_better_pose_of_the_full_maps():
+    config = TrackerConfig()
+    assert config.young_track_frames > 0 and config.young_reseed_margin > 0   # shipped on
+    born = _standing(0.0)
+    born[WRIST] += [0.0, -0.4, 0.3]                  # born with a wrong arm
+    better = _candidate(_standing(0.02))
+    better.score = 2.0 + config.young_reseed_margin + 0.5
+    young = _Track(0, born, age=2, score=2.0)
+    other = _Track(1, _standing(1.5), age=100, score=4.0)
+    restarted = _births([young, other], [better])
+    assert len(restarted) == 1 and restarted[0] == (better, young)
+
+
+def test_old_tracks_small_gains_and_others_candidates_restart_nothing():
+    config = TrackerConfig()
+    pose = _candidate(_standing(0.02))
+    pose.score = 2.0 + config.young_reseed_margin + 0.5
+    old = _Track(0, _standing(0.0), age=config.young_track_frames, score=2.0)
+    assert _births([old], [pose]) == []
+    young = _Track(0, _standing(0.0), age=1, score=pose.score - config.young_reseed_margin)
+    assert _births([young], [pose]) == []
+    # The candidate is nearer to another track: it is that one's, not the young one's.
+    young = _Track(0, _standing(0.0), age=1, score=0.0)
+    neighbour = _Track(1, _standing(0.03), age=50, score=6.0)
+    assert _births([young, neighbour], [pose]) == []
+    # Switched off, nothing restarts.
+    young = _Track(0, _standing(0.0), age=1, score=0.0)
+    off = TrackerConfig(young_reseed_margin=0.0)
+    assert _births([young], [pose], off) == []

@@ -30,6 +30,8 @@ def initialise(obs, tracks: List[Track], config: TrackerConfig, initialiser, sub
     `reuse` is None, else `reuse` restarted in place; it returns the track. Returns the
     number of candidates found over all rounds (for timing reports).
     """
+    if config.young_track_frames > 0 and config.young_reseed_margin > 0:
+        reseed_young_tracks(obs, tracks, config, initialiser, start_track)
     removed = [t.samples for t in tracks]   # people already explained
     peaks_only = hasattr(subtractor, 'suppress_peaks')
     conf = obs.conf
@@ -57,6 +59,43 @@ def initialise(obs, tracks: List[Track], config: TrackerConfig, initialiser, sub
         if not peaks_only:
             conf = subtract(obs, conf, [track.samples], subtractor)
     return found
+
+
+def reseed_young_tracks(obs, tracks: List[Track], config: TrackerConfig, initialiser,
+                        start_track) -> int:
+    """Restart young tracks that a pose assembled in the full maps explains much better.
+
+    The re-seed rule below looks for candidates in maps cleared of every track, so a young
+    track that is roughly on its person has cleared that person's peaks too, and a better
+    birth is never found: the track carries its first frame's mistakes (a limb assembled
+    along a neighbour's PAF, a depth guessed from few views). For tracks younger than
+    `young_track_frames`, the candidates of the full maps are compared instead: the nearest
+    one (mean joint distance under `pose_distance_threshold`, and nearer to this track than
+    to any other) restarts the track (same ID) when it scores `young_reseed_margin` more.
+    Returns the number of tracks restarted.
+    """
+    young = [t for t in tracks if t.age < config.young_track_frames]
+    if not young:
+        return 0
+    candidates = [c for c in initialiser.candidates(obs, obs.conf)
+                  if c.score >= config.trigger_threshold]
+    restarted = 0
+    taken = set()
+    for track in young:
+        best, best_distance = None, config.pose_distance_threshold
+        for index, candidate in enumerate(candidates):
+            if index in taken:
+                continue
+            distance = mean_joint_distance(candidate.joints, track.mean, candidate.visible)
+            if distance < best_distance and nearest_track(
+                    candidate, tracks, config.pose_distance_threshold) is track:
+                best, best_distance = index, distance
+        if best is not None and \
+                candidates[best].score > track.score + config.young_reseed_margin:
+            taken.add(best)
+            start_track(candidates[best], track)
+            restarted += 1
+    return restarted
 
 
 def find_candidates(obs, conf, removed, config: TrackerConfig, initialiser, subtractor):

@@ -147,7 +147,7 @@ class Tracker:
                                      self.rig, self.rng, bounds)
             if timer:
                 timer.lap('propose')
-        if cfg.young_track_frames > 0:
+        if cfg.young_track_frames > 0 and cfg.young_limb_fraction > 0:
             samples = retake_young_limbs(obs, samples, self.tracks, cfg, self.initialiser,
                                          self.rng)
         if cfg.floor_depth_gain > 0:

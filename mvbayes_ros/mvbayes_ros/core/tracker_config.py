@@ -80,13 +80,18 @@ class TrackerConfig:
     sight of a same-joint peak in any view whose ray passes closer than this (m) (0: off):
     in a one-view spell the body otherwise drifts off the one view's peaks."""
     young_track_frames: int = 15
-    """Tracks younger than this (frames) re-take limb joints from their own pose assembled
-    in each frame's full maps (core.young_limbs; 0: off). A birth from a partial view (an
-    arm over a neighbour, a side hidden) otherwise carries a wrong limb for tens of frames:
-    the detection proposals give a point to the track whose same joint is nearest, often a
-    neighbour's."""
-    young_limb_fraction: float = 0.2
-    """Fraction of a young track's samples that take the limb joints of its own pose."""
+    """Tracks younger than this (frames) are young: they compare themselves with the poses
+    assembled in each frame's full maps (young_reseed_margin, young_limb_fraction; 0: off).
+    A birth from a partial view (an arm over a neighbour, a side hidden, few views) otherwise
+    carries its first frame's mistakes for tens of frames."""
+    young_limb_fraction: float = 0.0
+    """Fraction of a young track's samples that take the limb joints of its own pose
+    (core.young_limbs; 0: off)."""
+    young_reseed_margin: float = 1.0
+    """A young track restarts (same ID) from the nearest pose candidate of the full maps
+    (nobody subtracted) when that candidate scores this much more (log10; 0: off): the
+    re-seed rule's candidates come from maps cleared of every track, the young one too
+    (core.births.reseed_young_tracks)."""
     young_limb_distance: float = 0.1
     """A young track re-takes a limb joint (and the rest of its chain) that is further than
     this (m) from its own assembled pose."""
@@ -212,7 +217,7 @@ class TrackerConfig:
                      'track_velocity', 'proposal_radius', 'frames_kept_one_view',
                      'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius',
                      'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames',
-                     'young_track_frames', 'young_limb_distance'):
+                     'young_track_frames', 'young_limb_distance', 'young_reseed_margin'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if self.exclusion_reach < 0:

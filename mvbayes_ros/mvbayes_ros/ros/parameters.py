@@ -140,6 +140,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'claim_radius': (0.0, 2.0),
     'young_track_frames': (0, 100000),
     'young_limb_fraction': (0.0, 1.0),
+    'young_reseed_margin': (0.0, 100.0),
     'young_limb_distance': (0.0, 5.0),
     'young_match_distance': (1e-3, 5.0),
     'floor_depth_gain': (0.0, 1.0),
