@@ -80,7 +80,7 @@
       claim_radius: 0.1
       young_track_frames: 15
       young_limb_fraction: 0.0
-      young_reseed_margin: 1.0
+      young_reseed_margin: 0.0
       young_limb_distance: 0.1
       young_match_distance: 0.15
       floor_depth_gain: 0.3

@@ -139,30 +139,29 @@ def _births(tracks, candidates, config=None):
 
 
 def test_a_young_track_restarts_from_a_much_better_pose_of_the_full_maps():
-    config = TrackerConfig()
-    assert config.young_track_frames > 0 and config.young_reseed_margin > 0   # shipped on
+    config = TrackerConfig(young_reseed_margin=1.0)    # shipped off: measured, did not pay
     born = _standing(0.0)
     born[WRIST] += [0.0, -0.4, 0.3]                  # born with a wrong arm
     better = _candidate(_standing(0.02))
     better.score = 2.0 + config.young_reseed_margin + 0.5
     young = _Track(0, born, age=2, score=2.0)
     other = _Track(1, _standing(1.5), age=100, score=4.0)
-    restarted = _births([young, other], [better])
+    restarted = _births([young, other], [better], config)
     assert len(restarted) == 1 and restarted[0] == (better, young)
 
 
 def test_old_tracks_small_gains_and_others_candidates_restart_nothing():
-    config = TrackerConfig()
+    config = TrackerConfig(young_reseed_margin=1.0)
     pose = _candidate(_standing(0.02))
     pose.score = 2.0 + config.young_reseed_margin + 0.5
     old = _Track(0, _standing(0.0), age=config.young_track_frames, score=2.0)
-    assert _births([old], [pose]) == []
+    assert _births([old], [pose], config) == []
     young = _Track(0, _standing(0.0), age=1, score=pose.score - config.young_reseed_margin)
-    assert _births([young], [pose]) == []
+    assert _births([young], [pose], config) == []
     # The candidate is nearer to another track: it is that one's, not the young one's.
     young = _Track(0, _standing(0.0), age=1, score=0.0)
     neighbour = _Track(1, _standing(0.03), age=50, score=6.0)
-    assert _births([young, neighbour], [pose]) == []
+    assert _births([young, neighbour], [pose], config) == []
     # Switched off, nothing restarts.
     young = _Track(0, _standing(0.0), age=1, score=0.0)
     off = TrackerConfig(young_reseed_margin=0.0)

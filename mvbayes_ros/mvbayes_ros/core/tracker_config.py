@@ -87,7 +87,7 @@ class TrackerConfig:
     young_limb_fraction: float = 0.0
     """Fraction of a young track's samples that take the limb joints of its own pose
     (core.young_limbs; 0: off)."""
-    young_reseed_margin: float = 1.0
+    young_reseed_margin: float = 0.0
     """A young track restarts (same ID) from the nearest pose candidate of the full maps
     (nobody subtracted) when that candidate scores this much more (log10; 0: off): the
     re-seed rule's candidates come from maps cleared of every track, the young one too
