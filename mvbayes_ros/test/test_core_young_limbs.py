@@ -12,7 +12,7 @@ SHOULDER = JOINT_INDEX['right_shoulder']
 
 
 def _standing(x):
-    """A crude upright skeleton at floor position x (only geometry matters here)."""
+    """Return a crude upright skeleton at floor position x (only geometry matters here)."""
     pose = np.zeros((NUM_JOINTS, 3))
     pose[:, 0] = x
     heights = {'left_hip': 0.9, 'left_knee': 0.5, 'left_ankle': 0.1, 'right_hip': 0.9,

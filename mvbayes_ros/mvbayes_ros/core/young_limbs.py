@@ -27,7 +27,7 @@ import numpy as np
 import torch
 
 from .proposals import insert_proposals, PARENT
-from .skeleton import JOINT_INDEX, NUM_JOINTS
+from .skeleton import NUM_JOINTS
 from .track import TORSO, Track
 from .tracker_config import TrackerConfig
 

@@ -69,7 +69,7 @@ def make_scene(seed: int, detection_model: str = 'shelf_measured',
 
 
 def standing_clips():
-    """The bundled clips of standing actions (no walking: the people stay close)."""
+    """Return the bundled clips of standing actions (no walking: the people stay close)."""
     with np.load(MOTION_CLIPS_PATH) as data:
         names = list(data['names'])
     clips = load_motion_clips()
