@@ -79,20 +79,25 @@ class JointRefinement:
         centres = samples.reshape(-1, n, NUM_JOINTS, 3).mean(1) \
             if cfg.exclusion_radius > 0 and s > n else None
 
+        lookups = {}
+
         def chunk_best(k):
-            score = pair_log_confidence(obs, samples[k:k + n], offsets, pairs[k:k + n],
-                                        cfg.eps)
+            chunk_pairs = pairs[k:k + n]
+            # Every track has the same pair pattern: one prepared lookup serves them all.
+            key = chunk_pairs.numpy().tobytes() if chunk_pairs.device.type == 'cpu' else k
+            if key not in lookups:
+                lookups[key] = pair_lookup(obs, offsets, chunk_pairs, cfg.eps)
+            score = lookups[key](samples[k:k + n])
             if self.limb_prior is not None:
                 bounds = None if limb_bounds is None else limb_bounds[k // n]
-                score = score + self.limb_prior.log_prior(samples[k:k + n], offsets, bounds)
+                score += self.limb_prior.log_prior(samples[k:k + n], offsets, bounds)
             if centres is not None:
                 others = torch.cat([centres[:k // n], centres[k // n + 1:]])
-                score = score + exclusion_log_prior(samples[k:k + n], offsets, others,
-                                                    cfg.exclusion_radius,
-                                                    cfg.exclusion_tolerance,
-                                                    cfg.exclusion_reach)
+                score += exclusion_log_prior(samples[k:k + n], offsets, others,
+                                             cfg.exclusion_radius, cfg.exclusion_tolerance,
+                                             cfg.exclusion_reach)
             if move_prior is not None:
-                score = score + move_prior
+                score += move_prior
             return offsets[score.argmax(2), joint]                 # (n, J, 3)
 
         return samples + torch.cat([chunk_best(k) for k in range(0, s, n)])
@@ -101,41 +106,86 @@ class JointRefinement:
 def pair_log_confidence(obs: FrameObservation, samples, offsets, pairs, eps: float):
     """Sum over each sample's camera pair of log(confidence + eps) at samples + offsets.
 
-    samples (S, J, 3), offsets (M, J, 3), pairs (S, 2) -> (S, J, M). Samples are regrouped
-    per camera so that one grid_sample call over the (camera x joint) planes serves every
-    lookup; each camera sees the samples of the pairs it belongs to. Coordinates are kept
-    planar (x, y, z as separate contiguous tensors), which the CPU handles much faster than
-    a trailing axis of 3. The maps' log(confidence + eps) is the frame's cached one, whose
-    eps is the observation's (the tracker's `eps`).
+    samples (S, J, 3), offsets (M, J, 3), pairs (S, 2) -> (S, J, M). The maps'
+    log(confidence + eps) is the frame's cached one, whose eps is the observation's (the
+    tracker's `eps`). See `PairLookup`, which refinement prepares once for all tracks.
     """
-    s, j, _ = samples.shape
-    m = offsets.shape[0]
-    c = obs.num_cameras
+    return pair_lookup(obs, offsets, pairs, eps)(samples)
+
+
+def pair_lookup(obs: FrameObservation, offsets, pairs, eps: float):
+    """Return a function samples (S, J, 3) -> (S, J, M), as pair_log_confidence computes."""
     if obs.rig.has_distortion:
-        return pair_log_confidence_distorted(obs, samples, offsets, pairs, eps)
-    slots, used = slots_per_camera(pairs, c)                   # (C, L) each
-    longest = slots.shape[1]
-    # Homogeneous grid coordinates: G K [R | t] applied to sample and offset separately.
-    to_grid = obs.grid_projection()                             # (C, 3, 4)
-    base = torch.matmul(samples.reshape(1, s * j, 3), to_grid[:, :, :3].transpose(1, 2))
-    base = (base + to_grid[:, None, :, 3]).reshape(c, s, j, 3)
-    base = torch.gather(base, 1, slots[:, :, None, None].expand(-1, -1, j, 3))  # (C, L, J, 3)
-    base = base.permute(3, 0, 2, 1)[..., None]                  # (3, C, J, L, 1)
-    step = torch.matmul(offsets.reshape(1, m * j, 3), to_grid[:, :, :3].transpose(1, 2))
-    step = step.reshape(c, m, j, 3).permute(3, 0, 2, 1)[:, :, :, None]  # (3, C, J, 1, M)
-    inv_z = torch.reciprocal(base[2] + step[2])                 # (C, J, L, M)
-    grid = torch.stack([(base[0] + step[0]) * inv_z, (base[1] + step[1]) * inv_z], -1)
-    values = torch.nn.functional.grid_sample(
-        obs.log_conf().reshape(c * j, 1, obs.height, obs.width),
-        grid.reshape(c * j, 1, longest * m, 2), mode='bilinear', padding_mode='border',
-        align_corners=True).reshape(c, j, longest, m)
-    # Padding slots and joints behind a camera add nothing.
-    valid = (base[2, ..., 0] > 1e-6) & used[:, None, :]         # (C, J, L)
-    values = torch.where(valid[..., None], values, torch.zeros((), device=samples.device))
-    score = torch.zeros((s, j, m), device=samples.device)
-    for camera in range(c):
-        score.index_add_(0, slots[camera], values[camera].transpose(0, 1))
-    return score
+        return lambda samples: pair_log_confidence_distorted(obs, samples, offsets, pairs, eps)
+    return PairLookup(obs, offsets, pairs)
+
+
+class PairLookup:
+    """Score candidates samples + offsets in each sample's camera pair (no lens distortion).
+
+    Samples are regrouped per camera so that one grid_sample call over the (camera x joint)
+    planes serves every lookup; each camera sees the samples of the pairs it belongs to.
+    What depends only on the offsets and the pairs (the slot layout, the offsets'
+    projections) is computed once and serves every chunk of samples with the same pairs
+    (every track: each gets the same pair pattern). Coordinates are kept planar (x, y, z as
+    separate tensors), which the CPU handles much faster than a trailing axis of 3.
+    """
+
+    def __init__(self, obs: FrameObservation, offsets: torch.Tensor, pairs: torch.Tensor):
+        """Prepare the lookups of candidates `offsets` (M, J, 3) for samples in `pairs` (S, 2)."""
+        self.obs = obs
+        c, m, j = obs.num_cameras, offsets.shape[0], offsets.shape[1]
+        self.slots, used = slots_per_camera(pairs, c)            # (C, L) each
+        self.to_grid = obs.grid_projection()                      # (C, 3, 4)
+        step = torch.matmul(offsets.reshape(1, m * j, 3), self.to_grid[:, :, :3].transpose(1, 2))
+        self.step = step.reshape(c, m, j, 3).permute(3, 0, 2, 1)[:, :, :, None]  # (3, C, J, 1, M)
+        # Row of the grid_sample output, (camera * J + joint) * L + slot, that holds each
+        # sample's joint in its pair's first and second camera.
+        longest = self.slots.shape[1]
+        rank = torch.full((c, pairs.shape[0]), -1, dtype=torch.long, device=pairs.device)
+        rank[torch.arange(c, device=pairs.device)[:, None].expand_as(self.slots)[used],
+             self.slots[used]] = torch.nonzero(used)[:, 1]
+        rows = torch.arange(pairs.shape[0], device=pairs.device)
+        joint = torch.arange(j, device=pairs.device)
+        self.first = ((pairs[:, 0, None] * j + joint) * longest + rank[pairs[:, 0], rows, None])
+        self.second = ((pairs[:, 1, None] * j + joint) * longest + rank[pairs[:, 1], rows, None])
+        self.distinct = pairs[:, 1] != pairs[:, 0]               # a singleton counts once
+        self.all_distinct = bool(self.distinct.all())
+        self.shape = (pairs.shape[0], j, m)
+
+    def __call__(self, samples: torch.Tensor) -> torch.Tensor:
+        """(S, J, 3) samples -> (S, J, M) summed log(confidence + eps) over the pair."""
+        obs, slots, step = self.obs, self.slots, self.step
+        s, j, _ = samples.shape
+        c, longest = slots.shape
+        m = step.shape[-1]
+        to_grid = self.to_grid
+        # Homogeneous grid coordinates: G K [R | t] applied to sample and offset separately.
+        base = torch.matmul(samples.reshape(1, s * j, 3), to_grid[:, :, :3].transpose(1, 2))
+        base = (base + to_grid[:, None, :, 3]).reshape(c, s, j, 3)
+        base = torch.gather(base, 1, slots[:, :, None, None].expand(-1, -1, j, 3))
+        base = base.permute(3, 0, 2, 1)[..., None]              # (3, C, J, L, 1)
+        inv_z = torch.reciprocal(base[2] + step[2])             # (C, J, L, M)
+        # x and y written straight into grid_sample's interleaved layout (no stack).
+        grid = torch.empty((c, j, longest, m, 2), device=samples.device)
+        torch.add(base[0], step[0], out=grid[..., 0]).mul_(inv_z)
+        torch.add(base[1], step[1], out=grid[..., 1]).mul_(inv_z)
+        values = torch.nn.functional.grid_sample(
+            obs.log_conf().reshape(c * j, 1, obs.height, obs.width),
+            grid.reshape(c * j, 1, longest * m, 2), mode='bilinear', padding_mode='border',
+            align_corners=True).reshape(c * j * longest, m)
+        # Each sample reads its two rows (padding slots are never read); joints behind a
+        # camera add nothing.
+        behind = (base[2, ..., 0] <= 1e-6).reshape(-1)
+        first = values.index_select(0, self.first.reshape(-1)).reshape(self.shape)
+        if behind.any():
+            first.masked_fill_(behind[self.first][..., None], 0.0)
+        second = values.index_select(0, self.second.reshape(-1)).reshape(self.shape)
+        if behind.any():
+            second.masked_fill_(behind[self.second][..., None], 0.0)
+        if not self.all_distinct:
+            second.masked_fill_(~self.distinct[:, None, None], 0.0)
+        return first.add_(second)
 
 
 def pair_log_confidence_distorted(obs: FrameObservation, samples, offsets, pairs, eps: float):
