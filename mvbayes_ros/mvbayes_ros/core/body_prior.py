@@ -53,7 +53,9 @@ class LimbLengthPrior:
         length = squared.clamp_min_(0.0).sqrt_()                             # (L, S, 2M)
         low, high = (self.low, self.high) if bounds is None else \
             (bounds[:, 0, None, None], bounds[:, 1, None, None])
-        excess = (length - high).clamp_min_(0.0) + (low - length).clamp_min_(0.0)
+        # The excess beyond [low, high] with its sign flipped (squared next): one clamp and
+        # one subtraction instead of two of each.
+        excess = torch.clamp(length, low, high).sub_(length)
         penalty = excess.div_(self.tolerance).square_().mul_(-0.5)
         out = torch.zeros((NUM_JOINTS, samples.shape[0], m), device=samples.device)
         out.index_add_(0, a, penalty[..., :m])
@@ -115,21 +117,39 @@ def exclusion_log_prior(samples: torch.Tensor, offsets: torch.Tensor, others: to
     `tolerance`. Only the nearest other track per joint counts, and none further than
     `reach` beyond the radius from this track's mean joint (its samples cannot get there).
     """
+    penalty = exclusion_penalty(samples, offsets, others, radius, tolerance, reach)
+    if penalty is None:
+        return torch.zeros((samples.shape[0], samples.shape[1], offsets.shape[0]),
+                           device=samples.device)
+    joints, inside = penalty
     out = torch.zeros((samples.shape[0], samples.shape[1], offsets.shape[0]),
                       device=samples.device)
+    out[:, joints] = inside.transpose(0, 1)
+    return out
+
+
+def exclusion_penalty(samples: torch.Tensor, offsets: torch.Tensor, others: torch.Tensor,
+                      radius: float, tolerance: float = 0.03, reach: float = 0.5):
+    """Return what exclusion_log_prior is non-zero on: (joints (K,), log prior (K, S, M)).
+
+    None when no candidate comes within `radius` of a neighbour's joint (the usual case
+    when people stand apart): then the prior is zero everywhere and costs one distance pass.
+    """
     if len(others) == 0:
-        return out
+        return None
     centre = samples.mean(0)                                                # (J, 3)
     gap = (others - centre[None]).norm(dim=-1)                              # (T, J)
     nearest = gap.argmin(0)                                                 # (J,)
     joints = torch.nonzero(gap.min(0).values < radius + reach).flatten()
     if len(joints) == 0:
-        return out
+        return None
     neighbour = others[nearest[joints], joints]                             # (K, 3)
     diff = (samples[:, joints] - neighbour[None]).transpose(0, 1)           # (K, S, 3)
     moves = offsets[:, joints].permute(1, 2, 0)                             # (K, 3, M)
-    distance = (diff.square().sum(-1)[..., None] + 2.0 * torch.bmm(diff, moves)
-                + moves.square().sum(1)[:, None, :]).clamp_min(0.0).sqrt()  # (K, S, M)
-    inside = (radius - distance).clamp_min(0.0)
-    out[:, joints] = (-0.5 * (inside / tolerance).square()).transpose(0, 1)
-    return out
+    squared = (diff.square().sum(-1)[..., None] + 2.0 * torch.bmm(diff, moves)
+               + moves.square().sum(1)[:, None, :]).clamp_min(0.0)          # (K, S, M)
+    # Conservative in the squared distance (round-off of sqrt): nothing inside, all zero.
+    if not bool((squared < radius * radius * (1.0 + 1e-4)).any()):
+        return None
+    inside = (radius - squared.sqrt()).clamp_min(0.0)
+    return joints, -0.5 * (inside / tolerance).square()

@@ -18,7 +18,7 @@ from typing import List, Optional
 import numpy as np
 import torch
 
-from .body_prior import exclusion_log_prior, LimbLengthPrior
+from .body_prior import exclusion_penalty, LimbLengthPrior
 from .observation import FrameObservation
 from .skeleton import NUM_JOINTS
 from .track import Track
@@ -93,9 +93,12 @@ class JointRefinement:
                 score += self.limb_prior.log_prior(samples[k:k + n], offsets, bounds)
             if centres is not None:
                 others = torch.cat([centres[:k // n], centres[k // n + 1:]])
-                score += exclusion_log_prior(samples[k:k + n], offsets, others,
-                                             cfg.exclusion_radius, cfg.exclusion_tolerance,
-                                             cfg.exclusion_reach)
+                penalty = exclusion_penalty(samples[k:k + n], offsets, others,
+                                            cfg.exclusion_radius, cfg.exclusion_tolerance,
+                                            cfg.exclusion_reach)
+                if penalty is not None:
+                    joints, inside = penalty
+                    score[:, joints] += inside.transpose(0, 1)
             if move_prior is not None:
                 score += move_prior
             return offsets[score.argmax(2), joint]                 # (n, J, 3)
