@@ -193,10 +193,12 @@ class FrameObservation:
         l, u = self.num_limbs, len(self._u)
         ax, ay = gx[:, self.limb_from], gy[:, self.limb_from]       # (C, L, N)
         dx, dy = gx[:, self.limb_to] - ax, gy[:, self.limb_to] - ay
-        weights = self._u
-        points_x = ax[..., None] + dx[..., None] * weights          # (C, L, N, U)
-        points_y = ay[..., None] + dy[..., None] * weights
-        grid = torch.stack([points_x, points_y], -1).reshape(c * l, 1, n * u, 2)
+        # Points along each limb, (C, L, N, U), written straight into grid_sample's
+        # interleaved (x, y) layout (no stack).
+        grid = torch.empty((c, l, n, u, 2), device=self.device)
+        torch.mul(dx[..., None], self._u, out=grid[..., 0]).add_(ax[..., None])
+        torch.mul(dy[..., None], self._u, out=grid[..., 1]).add_(ay[..., None])
+        grid = grid.reshape(c * l, 1, n * u, 2)
         field = F.grid_sample(self.paf.reshape(c * l, 2, self.height, self.width), grid,
                               mode='bilinear', padding_mode='zeros', align_corners=True)
         field = field.reshape(c, l, 2, n, u)
