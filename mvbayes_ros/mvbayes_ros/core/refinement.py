@@ -55,13 +55,32 @@ class JointRefinement:
         offsets[0] = 0.0                                            # candidate 0: no move
         return offsets
 
+    def settled_rows(self) -> Optional[torch.Tensor]:
+        """Rows of offsets() a settled track tries (refine_samples_settled), None when off.
+
+        Row 0 (no move), then the first narrow and the last wide rows, in the proportion of
+        the full set: the same random numbers, fewer of them.
+        """
+        cfg = self.config
+        settled = cfg.refine_samples_settled
+        if settled <= 0 or settled >= cfg.refine_samples:
+            return None
+        wide = int(round(cfg.refine_wide_fraction * cfg.refine_samples))
+        wide_settled = min(wide, int(round(cfg.refine_wide_fraction * settled)))
+        narrow = settled - wide_settled
+        rows = list(range(narrow + 1)) + \
+            list(range(cfg.refine_samples + 1 - wide_settled, cfg.refine_samples + 1))
+        return torch.as_tensor(rows, device=self.device)
+
     def refine(self, obs: FrameObservation, samples: torch.Tensor,
-               group_of_sample: torch.Tensor, limb_bounds: np.ndarray = None) -> torch.Tensor:
+               group_of_sample: torch.Tensor, limb_bounds: np.ndarray = None,
+               settled: np.ndarray = None) -> torch.Tensor:
         """Return the refined samples (S, J, 3); consecutive chunks of N are one track each.
 
         `group_of_sample` (S,): the camera pair (index into obs.groups) scoring each sample;
         `limb_bounds` (T, L, 2) gives track k // num_samples's own limb lengths to the limb
-        prior (None: the anatomical ranges).
+        prior (None: the anatomical ranges); `settled` (T,) bool marks the tracks that try
+        only `settled_rows` (None: none does).
         """
         cfg = self.config
         if limb_bounds is not None:
@@ -79,29 +98,34 @@ class JointRefinement:
         centres = samples.reshape(-1, n, NUM_JOINTS, 3).mean(1) \
             if cfg.exclusion_radius > 0 and s > n else None
 
+        rows = self.settled_rows() if settled is not None and np.any(settled) else None
         lookups = {}
 
         def chunk_best(k):
+            few = rows is not None and bool(settled[k // n])
+            offs = offsets[rows] if few else offsets
+            prior = None if move_prior is None else (move_prior[:, rows] if few else move_prior)
             chunk_pairs = pairs[k:k + n]
             # Every track has the same pair pattern: one prepared lookup serves them all.
-            key = chunk_pairs.numpy().tobytes() if chunk_pairs.device.type == 'cpu' else k
+            key = (few, chunk_pairs.numpy().tobytes() if chunk_pairs.device.type == 'cpu'
+                   else k)
             if key not in lookups:
-                lookups[key] = pair_lookup(obs, offsets, chunk_pairs, cfg.eps)
+                lookups[key] = pair_lookup(obs, offs, chunk_pairs, cfg.eps)
             score = lookups[key](samples[k:k + n])
             if self.limb_prior is not None:
                 bounds = None if limb_bounds is None else limb_bounds[k // n]
-                score += self.limb_prior.log_prior(samples[k:k + n], offsets, bounds)
+                score += self.limb_prior.log_prior(samples[k:k + n], offs, bounds)
             if centres is not None:
                 others = torch.cat([centres[:k // n], centres[k // n + 1:]])
-                penalty = exclusion_penalty(samples[k:k + n], offsets, others,
+                penalty = exclusion_penalty(samples[k:k + n], offs, others,
                                             cfg.exclusion_radius, cfg.exclusion_tolerance,
                                             cfg.exclusion_reach)
                 if penalty is not None:
                     joints, inside = penalty
                     score[:, joints] += inside.transpose(0, 1)
-            if move_prior is not None:
-                score += move_prior
-            return offsets[score.argmax(2), joint]                 # (n, J, 3)
+            if prior is not None:
+                score += prior
+            return offs[score.argmax(2), joint]                    # (n, J, 3)
 
         return samples + torch.cat([chunk_best(k) for k in range(0, s, n)])
 

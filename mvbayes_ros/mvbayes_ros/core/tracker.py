@@ -137,7 +137,10 @@ class Tracker:
         cfg = self.config
         bounds = limb_bounds(self.tracks, cfg.own_limb_margin)
         if cfg.refinement:
-            samples = self.refinement.refine(obs, samples, group_of_sample, bounds)
+            # A track whose every joint two views saw last frame is settled: fewer candidates.
+            settled = np.array([t.seen_twice is not None and bool(t.seen_twice.all())
+                                for t in self.tracks]) if cfg.refine_samples_settled else None
+            samples = self.refinement.refine(obs, samples, group_of_sample, bounds, settled)
         if timer:
             timer.lap('refine')
         if cfg.proposal_fraction > 0:

@@ -36,6 +36,10 @@ class TrackerConfig:
     moves 10-15 cm per frame at 25 Hz, beyond the reach of joint_std)."""
     refine_wide_fraction: float = 0.2
     """Fraction of the refinement candidates drawn with joint_std_wide (0: the paper's search)."""
+    refine_samples_settled: int = 0
+    """Refinement candidates per joint for a settled track, one whose every joint two views saw
+    in the last frame (0: off, every track gets refine_samples): a subset of the frame's
+    candidates in the same narrow/wide proportion; work where the pose is uncertain."""
     seen_confidence: float = 0.3
     """Part confidence at an output joint from which a view counts as seeing it. The body
     velocity uses the torso joints two views saw; with none, the last velocity holds."""
@@ -200,6 +204,8 @@ class TrackerConfig:
                      'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
+        if self.refine_samples_settled < 0:
+            raise ValueError('TrackerConfig.refine_samples_settled must be >= 0 (0: off)')
         if self.exclusion_reach < 0:
             raise ValueError('TrackerConfig.exclusion_reach must be >= 0')
         if not 0.0 <= self.min_ray_descent < 1.0:
