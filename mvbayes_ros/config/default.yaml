@@ -37,6 +37,7 @@
     marker_labels: true
     diagnostics_period: 1.0
     warning_throttle_period: 5.0
+    stage_timing_file: ''
     # TF (docs/frames.md): camera optical frames in world_frame on /tf_static.
     publish_tf: true
     # camera_frames: ['cam0_optical_frame', ...]  (unset: <camera namespace>_optical_frame)

@@ -73,9 +73,11 @@ def run(tmp_path_factory):
     write_calibration(rig, calibration)
     namespaces = [camera_namespace(c.name) for c in rig.cameras]
     env = package_env()
+    stage_file = tmp / 'stages.jsonl'
     command = quick_tracker_command([c.name for c in rig.cameras], calibration,
                                     sync_max_delay=0.5, sync_camera_timeout=5.0,
-                                    diagnostics_period=0.5)
+                                    diagnostics_period=0.5,
+                                    extra=['-p', f'stage_timing_file:={stage_file}'])
     node_process = subprocess.Popen(command, env=env, stdout=subprocess.PIPE,
                                     stderr=subprocess.STDOUT, text=True)
     context = rclpy.Context()
@@ -137,7 +139,7 @@ def run(tmp_path_factory):
         player.destroy_node()
         rclpy.shutdown(context=context)
     results.update(frames=frames, returncode=node_process.returncode, output=output,
-                   bad_at=bad_at)
+                   bad_at=bad_at, stage_file=stage_file)
     return results
 
 
@@ -178,6 +180,22 @@ def test_tracks_appear_with_stable_ids(run):
             assert valid.sum() >= 10
             errors = [np.linalg.norm(joints[valid] - t[valid], axis=1).mean() for t in truth]
             assert min(errors) < 0.1, errors
+
+
+def test_stage_timing_file_has_every_frame_and_stage(run):
+    rows = [json.loads(line) for line in run['stage_file'].read_text().splitlines()]
+    assert len(rows) == len(run['skeletons'])                  # one line per published frame
+    assert np.allclose([r['stamp'] for r in rows], [stamp_of(m) for m in run['skeletons']])
+    for row in rows:
+        stages = row['stages']
+        assert stages['decode'] > 0 and stages['sync'] >= 0 and stages['publish'] > 0
+        assert {'field_checks', 'observe', 'initialise'} <= set(stages)
+        tracked = sum(v for k, v in stages.items() if k not in ('decode', 'sync'))
+        assert row['frame_ms'] >= 0.99 * tracked               # step and publish are inside
+    tracking = [r for r in rows if r['tracks'] > 0]
+    # A frame a track starts in (the first, the first after the bag loop) has no refine.
+    assert len(tracking) > 10 and \
+        sum('refine' in r['stages'] for r in tracking) >= len(tracking) - 2
 
 
 def test_bag_loop_resets_tracks_and_keeps_tracking(run):

@@ -103,6 +103,9 @@ NODE_PARAMETERS: Tuple[ParameterSpec, ...] = (
     ParameterSpec('warning_throttle_period', P.PARAMETER_DOUBLE, 5.0,
                   'Seconds between repeated warnings about the same input problem.',
                   value_range=(0.1, 3600.0), dynamic=True),
+    ParameterSpec('stage_timing_file', P.PARAMETER_STRING, '',
+                  'Write one JSON line per frame with the milliseconds of decode, sync, every '
+                  "tracker stage and publish to this file ('': off; docs/speed.md)."),
 ) + TF_PARAMETERS
 
 # Ranges of the numeric model parameters of core.build.MODEL_PARAMETERS.

@@ -42,6 +42,7 @@ from .markers import SkeletonMarkers
 from .node_common import (input_qos, load_part_network, resolve_calibration_path,  # noqa: F401
                           spin_node, StartupError, ThrottledWarnings)
 from .parameters import all_parameter_specs, build_params, camera_namespaces, declare_parameters
+from .stage_log import StageLog
 from .sync import ClockOffsetMonitor, StampSynchronizer
 from .tf_static import camera_frame_names, publish_static_transforms, static_transforms
 from ..core.build import build_tracker
@@ -108,6 +109,8 @@ class TrackerNode(Node):
         self._camera_info_checked: Dict[str, Tuple] = {}
         self.frame_interval = FrameInterval()  # for the skeletons' velocity in m/s
         self._ended_by_reset = []
+        self.stage_log = StageLog(values['stage_timing_file']) \
+            if values['stage_timing_file'] else None
 
         self.skeleton_pub = self.create_publisher(TrackedSkeletonArray, SKELETONS_TOPIC, 10)
         self.marker_pub = (self.create_publisher(MarkerArray, MARKERS_TOPIC, 10)
@@ -201,7 +204,7 @@ class TrackerNode(Node):
             return
         self._check_clock_offset(camera, msg, now)
         groups = self.sync.add(camera, stamp_to_ns(msg.header.stamp),
-                               (fields, msg.header.stamp, now), now)
+                               (fields, msg.header.stamp, now, time.monotonic() - now), now)
         self._handle(groups)
 
     def _on_image(self, camera: str, msg):
@@ -217,7 +220,7 @@ class TrackerNode(Node):
             return
         self._check_clock_offset(camera, msg, now)
         groups = self.sync.add(camera, stamp_to_ns(msg.header.stamp),
-                               (image, msg.header.stamp, now), now)
+                               (image, msg.header.stamp, now, time.monotonic() - now), now)
         self._handle(groups)
 
     def _check_clock_offset(self, camera: str, msg, now: float):
@@ -302,6 +305,7 @@ class TrackerNode(Node):
         header = Header(stamp=stamp, frame_id=self.world_frame)
         config = self.tracker.config
         ended, self._ended_by_reset = self._ended_by_reset + self.tracker.ended_track_ids, []
+        stepped = time.monotonic()
         message = skeleton_array_msg(
             estimates, header, self.confidence_threshold,
             frame_interval=self.frame_interval.update(group.stamp_ns),
@@ -315,6 +319,10 @@ class TrackerNode(Node):
         confirmed = sum(1 for s in message.skeletons if s.state != TrackedSkeleton.TENTATIVE)
         self.diagnostics.record_frame(now, now - first_arrival, len(estimates), confirmed,
                                       group.missing, busy=now - began)
+        if self.stage_log is not None:
+            self.stage_log.record(group.stamp, sum(m[3] for m in group.messages.values()),
+                                  began - first_arrival, self.tracker.last_stage_ms,
+                                  now - stepped, now - began, len(estimates))
 
     def _publish_diagnostics(self):
         now = time.monotonic()

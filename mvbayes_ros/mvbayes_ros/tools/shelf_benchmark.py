@@ -291,6 +291,9 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
         tracker_cmd += ['-p', f'sync_camera_timeout:={args.step_timeout + 5.0}',
                         '-p', 'sync_max_delay:=2.0']
     tracker_cmd += node_parameter_args(params)
+    stages = workdir / f'{out.stem}.stages.jsonl'
+    if args.timing:
+        tracker_cmd += ['-p', f'stage_timing_file:={stages}']
     record_cmd = [python, '-m', 'mvbayes_ros.ros.exporter', '--output', str(out),
                   '--frame-topic', bags.FRAME_TOPIC, '--frame-rate', str(rate),
                   '--timing', str(timing), '--timeout', str(args.timeout),
@@ -347,7 +350,11 @@ def run_node(bag: Path, out: Path, seed: int, params: dict, args, log=print) -> 
         extra['frames_not_tracked'] = float(len(missing))
         if missing:
             log(f'lock step, seed {seed}: {describe(missing)}')
-    return _finish_run(seed, out, latencies, wall, args, extra)
+    result = _finish_run(seed, out, latencies, wall, args, extra)
+    if args.timing and stages.is_file():
+        from .stage_timing import StageTimings
+        result.timings = StageTimings.from_node_log(stages)
+    return result
 
 
 def write_dataset_parameters(path: Path, dataset) -> Path:
@@ -609,9 +616,9 @@ def build_parser():
                         'also its flags against the parts PCP scores wrong)')
     parser.add_argument('--in-process', action='store_true', help='core tracker, no ROS')
     parser.add_argument('--timing', metavar='JSON',
-                        help='in-process: print per-stage milliseconds per frame (median, '
-                        'p95, mean, share) and write them, with every frame, to this JSON '
-                        '(tools.stage_timing; docs/speed.md)')
+                        help='print per-stage milliseconds per frame (median, p95, mean, '
+                        'share) and write them, with every frame, to this JSON; node mode adds '
+                        'decode, sync and publish (tools.stage_timing; docs/speed.md)')
     parser.add_argument('--bag', default=None,
                         help='bag folder, built if missing (default: out/shelf_bag for Shelf, '
                         'else <output>.bag)')
@@ -697,9 +704,6 @@ def main(argv=None) -> int:
         for path in args.params_file:
             if not Path(path).is_file():
                 raise ValueError(f'--params-file {path}: no such file')
-        if args.timing and not args.in_process:
-            raise ValueError('--timing needs --in-process (node mode: the latency line and '
-                             "the node's diagnostics)")
         dataset = load_benchmark_dataset(args)
         run_params = dict(params)
         if args.in_process:  # what the node would read from the dataset's and the user's files
@@ -793,6 +797,10 @@ def main(argv=None) -> int:
 def write_timing(args, results, mode, params, argv):
     """Print the first run's per-stage table and write every run's timings to --timing."""
     import torch
+    results = [r for r in results if r.timings is not None and r.timings.frames]
+    if not results:
+        print(f'timing: no stage timings came back; nothing written to {args.timing}')
+        return
     print(f'\nper-stage milliseconds per frame (first run, torch threads '
           f'{torch.get_num_threads()}):')
     print(results[0].timings.table())

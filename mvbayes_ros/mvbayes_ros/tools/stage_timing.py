@@ -2,11 +2,13 @@
 # SPDX-License-Identifier: MIT
 """Per-stage timing of a tracker run: `shelf_benchmark --timing FILE` (docs/speed.md).
 
-After every `Tracker.step` the recorder takes the tracker's `last_stage_ms` (field
+In process, after every `Tracker.step` the recorder takes the tracker's `last_stage_ms` (field
 checks, observe, predict, resample, refine, propose, estimate, initialise), the step's wall
 time, the number of live tracks, of initialisation candidates and of peaks in the frame's
 maps. The summary gives median, p95 and mean per stage and per frame, and the share of the
-frame each stage takes (by mean), so that the biggest stage is the one to work on.
+frame each stage takes (by mean), so that the biggest stage is the one to work on. In node
+mode the rows come from the node's `stage_timing_file` (`from_node_log`), which adds decode,
+sync and publish beside the tracker's stages.
 """
 import json
 from pathlib import Path
@@ -28,6 +30,16 @@ class StageTimings:
                             'stages': {k: float(v) for k, v in tracker.last_stage_ms.items()},
                             'tracks': int(len(tracker.tracks)),
                             **{k: int(v) for k, v in counts.items()}})
+
+    @classmethod
+    def from_node_log(cls, path: Path) -> 'StageTimings':
+        """Read the tracker node's `stage_timing_file` (ros.stage_log), one row per frame."""
+        timings = cls()
+        for line in Path(path).read_text().splitlines():
+            row = json.loads(line)
+            timings.frames.append({'frame_ms': float(row['frame_ms']),
+                                   'stages': row['stages'], 'tracks': int(row['tracks'])})
+        return timings
 
     def stage_names(self) -> List[str]:
         """Stages in the order they first appear."""
