@@ -112,3 +112,26 @@ def test_tracking_benchmark_averages_over_scenes(tmp_path):
     per_scene = [results['scenes'][s]['tracking']['average']['mota'] for s in ('5', '6')]
     assert results['summary']['tracking']['mota_per_scene'] == per_scene
     assert abs(results['summary']['tracking']['mota'] - sum(per_scene) / 2) < 1e-12
+
+
+def test_the_shelf_like_occluder_leaves_lower_joints_to_two_views():
+    rig, scene = speed_benchmark.make_scene(2, 5, 3, detections='synthetic')
+    occlusion = speed_benchmark.ShelfOcclusion(rig, 2, hidden_views=3)
+    for k in range(3):
+        frame = scene.frame(k)
+        conf = occlusion.apply(frame).conf
+        uv, _ = rig.project(frame.joints.reshape(-1, 3))
+        cells = np.round(uv.reshape(5, 2, 14, 2) / frame.fields.stride[:, None, None, None])
+        for person in range(2):
+            hidden = set(occlusion.hidden[int(frame.person_ids[person])].tolist())
+            assert len(hidden) == 3
+            for joint in speed_benchmark.LOWER_BODY:
+                seen = []
+                for camera in range(5):
+                    x, y = cells[camera, person, joint].astype(int)
+                    if 0 <= y < conf.shape[2] and 0 <= x < conf.shape[3]:
+                        seen.append((camera, conf[camera, joint, y, x] > 0.3))
+                assert not any(s for c, s in seen if c in hidden)
+                assert sum(s for c, s in seen if c not in hidden) <= 2
+        upper = [j for j in range(14) if j not in speed_benchmark.LOWER_BODY]
+        assert np.array_equal(conf[:, upper], frame.fields.conf[:, upper])   # untouched

@@ -46,7 +46,7 @@ def numpy_workload(data: np.ndarray):
 def scene_frames():
     """Return the rig and the fixed scene's part fields, rendered once (outside any timing)."""
     from .speed_benchmark import make_scene
-    rig, scene = make_scene(PEOPLE, CAMERAS, FRAMES, seed=0)
+    rig, scene = make_scene(PEOPLE, CAMERAS, FRAMES, seed=0, detections='synthetic')
     return rig, [scene.frame(i).fields for i in range(FRAMES)]
 
 

@@ -3,8 +3,13 @@
 """Per-frame cost of the tracker versus the number of people and cameras.
 
 For every (people, cameras) setting a synthetic studio scene (ring of cameras, 1032 x 776 images,
-part fields at stride 8, detector-like noise) is rendered frame by frame, outside the timed
-window, and the tracker built at its default settings steps through it; the first frames, in
+part fields at stride 8, occlusion between people) is rendered frame by frame, outside the timed
+window, with the real Shelf detection statistics by default (`--detections shelf_measured`:
+misses, false peaks, cross-person limb scores), so that, as on Shelf, some joint of some person
+is unseen by two views in almost every frame and the detection-driven stages (proposals,
+initialisation on unexplained peaks) run as they do on real data, and a shelf-like occluder
+hides each person's lower body from `--hidden-views` cameras (default 3 of the ring);
+`--detections synthetic --hidden-views 0` gives the scenes of earlier records, and the tracker built at its default settings steps through it; the first frames, in
 which everybody is initialised, are a warm-up and not timed. Printed: the median per-frame time
 of predict + update + initialise, split by stage (`tracker.last_stage_ms`), the number of tracks
 alive, an arithmetic floor (motion-model FLOPs and bilinear lookups at this machine's measured
@@ -12,6 +17,7 @@ rates), the machine's core count and, per camera count, the least-squares per-ad
 slope and how linear it stays.
 
     speed_benchmark [--quick] [--json PATH] [--people 1 2 4] [--cameras 5] [--param name:=value]
+                    [--detections shelf_measured|synthetic] [--hidden-views 2]
 """
 import argparse
 import json
@@ -27,7 +33,8 @@ import torch
 
 from .cli_params import add_param_argument, parse_params
 from ..core.build import build_tracker
-from ..core.skeleton import NUM_JOINTS, NUM_LIMBS
+from ..core.fields import FrameFields
+from ..core.skeleton import JOINT_INDEX, NUM_JOINTS, NUM_LIMBS
 from ..data.synthetic import make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene
 
 PEOPLE = (1, 2, 4, 8, 16)
@@ -36,6 +43,7 @@ QUICK_PEOPLE = (1, 4)
 QUICK_CAMERAS = (5,)
 IMAGE_SIZE = (1032, 776)  # Shelf
 STRIDE = 8
+DETECTIONS = ('shelf_measured', 'synthetic')
 
 
 def make_tracker(rig, params: Optional[dict] = None):
@@ -49,27 +57,77 @@ def studio_layout(num_people: int):
     return half_side, half_side + 2.7
 
 
-def make_scene(num_people: int, num_cameras: int, num_frames: int, seed: int = 0):
-    """Render the benchmark scene: people present throughout, realistic detector noise."""
+def make_scene(num_people: int, num_cameras: int, num_frames: int, seed: int = 0,
+               detections: str = DETECTIONS[0]):
+    """Render the benchmark scene: people present throughout, `detections` as the model."""
     half_side, radius = studio_layout(num_people)
     rig = make_ring_rig(num_cameras, radius=radius, image_size=IMAGE_SIZE)
     config = SceneConfig(num_people=num_people, num_frames=num_frames, stride=STRIDE,
                          volume=((-half_side, half_side), (-half_side, half_side)),
-                         noise=NoiseConfig.realistic())
+                         noise=NoiseConfig.realistic(), detection_model=detections)
     return rig, SyntheticScene(rig, config, seed=seed)
+
+
+# Joints a shelf-like occluder hides (the lower body, as Shelf's shelf does from some views).
+LOWER_BODY = tuple(JOINT_INDEX[name] for name in (
+    'left_hip', 'right_hip', 'left_knee', 'right_knee', 'left_ankle', 'right_ankle'))
+
+
+class ShelfOcclusion:
+    """Hide every person's lower body from `hidden_views` cameras, as a shelf would.
+
+    On Shelf, the shelf and the other people hide part of a body from some of the five
+    cameras for long spells: its lower joints are seen by two or three views, so that with
+    the detector's misses some joint of some person is seen by fewer than two views in
+    almost every frame. Each person gets a fixed random set of cameras; in those, the
+    confidence maps of the lower-body joints are cleared around the person's projections
+    (the limb scores, which multiply both ends' confidences, go with them).
+    """
+
+    def __init__(self, rig, num_people: int, hidden_views: int, seed: int = 0,
+                 radius_cells: int = 3):
+        """Draw each person's hidden cameras (at most all but two of the rig)."""
+        hidden_views = max(0, min(hidden_views, len(rig) - 2))
+        rng = np.random.default_rng(seed)
+        self.rig = rig
+        self.hidden = [rng.choice(len(rig), hidden_views, replace=False)
+                       for _ in range(num_people)]
+        self.radius = radius_cells
+
+    def apply(self, frame):
+        """Return the frame's fields with the hidden joints cleared (a copy)."""
+        fields = frame.fields
+        conf = fields.conf.copy()
+        height, width = conf.shape[-2:]
+        uv, depth = self.rig.project(frame.joints.reshape(-1, 3))
+        uv = uv.reshape(len(self.rig), len(frame.person_ids), NUM_JOINTS, 2)
+        r = self.radius
+        for person, pid in enumerate(frame.person_ids):
+            for camera in self.hidden[int(pid) % len(self.hidden)]:
+                for joint in LOWER_BODY:
+                    x, y = np.round(uv[camera, person, joint] / fields.stride[camera])
+                    if not (np.isfinite(x) and np.isfinite(y)):
+                        continue
+                    x, y = int(x), int(y)
+                    conf[camera, joint, max(0, y - r):min(height, y + r + 1),
+                         max(0, x - r):min(width, x + r + 1)] = 0.0
+        return FrameFields(conf, fields.paf, fields.stride, fields.present, fields.stamp)
 
 
 def run_setting(num_people: int, num_cameras: int, frames: int = 30, warmup: int = 5,
                 params: Optional[dict] = None, seed: int = 0,
-                throughput: Optional[dict] = None) -> dict:
+                throughput: Optional[dict] = None, detections: str = DETECTIONS[0],
+                hidden_views: int = 0) -> dict:
     """Time `frames` tracker steps after `warmup` untimed ones; return the JSON record."""
-    rig, scene = make_scene(num_people, num_cameras, warmup + frames, seed)
+    rig, scene = make_scene(num_people, num_cameras, warmup + frames, seed, detections)
+    occlusion = ShelfOcclusion(rig, num_people, hidden_views, seed) if hidden_views else None
     tracker = make_tracker(rig, params)
     totals: List[float] = []
     stages: Dict[str, List[float]] = {}
     tracks: List[int] = []
     for index in range(len(scene)):
-        fields = scene.frame(index).fields  # rendered outside the timed window
+        frame = scene.frame(index)    # rendered outside the timed window
+        fields = frame.fields if occlusion is None else occlusion.apply(frame)
         start = time.perf_counter()
         estimates = tracker.step(fields)
         elapsed = 1000.0 * (time.perf_counter() - start)
@@ -79,7 +137,8 @@ def run_setting(num_people: int, num_cameras: int, frames: int = 30, warmup: int
         tracks.append(len(estimates))
         for name, value in (getattr(tracker, 'last_stage_ms', None) or {}).items():
             stages.setdefault(name, []).append(float(value))
-    record = {'people': num_people, 'cameras': num_cameras,
+    record = {'people': num_people, 'cameras': num_cameras, 'detections': detections,
+              'hidden_views': hidden_views,
               'samples': int(tracker.config.num_samples),
               'median_ms': statistics.median(totals),
               'stage_ms': {name: statistics.median(values) for name, values in stages.items()},
@@ -203,7 +262,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--warmup', type=int, default=5, help='untimed first frames')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--threads', type=int, help='torch intra-op threads')
+    parser.add_argument('--detections', choices=DETECTIONS, default=DETECTIONS[0],
+                        help='detection model of the scenes (default %(default)s: the real '
+                        "Shelf statistics; 'synthetic': the plain noise of earlier records)")
     add_param_argument(parser)
+    parser.add_argument('--hidden-views', type=int, default=3,
+                        help="cameras a shelf-like occluder hides each person's lower body "
+                        'from (default %(default)s; 0: none; at most all but two)')
     parser.add_argument('--json', metavar='PATH', help='write the records as a JSON list')
     args = parser.parse_args(argv)
     if args.threads:
@@ -220,7 +285,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     print(f'machine: {info["cpu_count"]} cores ({info["usable_cores"]} usable), torch '
           f'{info["torch"]} with {info["torch_threads"]} threads, python {info["python"]}')
     print(f'images {IMAGE_SIZE[0]}x{IMAGE_SIZE[1]}, stride {STRIDE}, {frames} timed frames '
-          f'after {args.warmup} warm-up frames per setting')
+          f'after {args.warmup} warm-up frames per setting, {args.detections} detections, '
+          f'lower body hidden from {args.hidden_views} cameras')
     throughput = measure_throughput()
     print(f'arithmetic floor from measured rates: {throughput["gflops"]:.1f} GFLOP/s dense, '
           f'{throughput["ns_per_lookup"]:.2f} ns per bilinear lookup')
@@ -228,7 +294,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     for num_cameras in cameras:
         for num_people in people:
             record = run_setting(num_people, num_cameras, frames, args.warmup, params,
-                                 args.seed, throughput)
+                                 args.seed, throughput, args.detections, args.hidden_views)
             records.append(record)
             floor = record['floor']
             print(f'  {num_people:>2} people, {num_cameras} cameras: '
