@@ -4,12 +4,13 @@
 
 For every (people, cameras) setting a synthetic studio scene (ring of cameras, 1032 x 776 images,
 part fields at stride 8, occlusion between people) is rendered frame by frame, outside the timed
-window, with the real Shelf detection statistics by default (`--detections shelf_measured`:
-misses, false peaks, cross-person limb scores), so that, as on Shelf, some joint of some person
-is unseen by two views in almost every frame and the detection-driven stages (proposals,
-initialisation on unexplained peaks) run as they do on real data, and a shelf-like occluder
-hides each person's lower body from `--hidden-views` cameras (default 3 of the ring);
-`--detections synthetic --hidden-views 0` gives the scenes of earlier records, and the tracker built at its default settings steps through it; the first frames, in
+window, with the real Shelf detection statistics (`--detections shelf_measured`, the default:
+misses, false peaks, cross-person limb scores) and a shelf-like occluder that hides each
+person's lower body from `--hidden-views` cameras (default 3), so that, as on Shelf, some joint
+of some person is seen by fewer than two views in almost every frame and the detection-driven
+stages (proposals, initialisation on unexplained peaks) run as on real data
+(`--detections synthetic --hidden-views 0`: the scenes of earlier records). The tracker built
+at its default settings steps through it; the first frames, in
 which everybody is initialised, are a warm-up and not timed. Printed: the median per-frame time
 of predict + update + initialise, split by stage (`tracker.last_stage_ms`), the number of tracks
 alive, an arithmetic floor (motion-model FLOPs and bilinear lookups at this machine's measured
