@@ -37,6 +37,7 @@
     marker_labels: true
     diagnostics_period: 1.0
     warning_throttle_period: 5.0
+    stage_timing_file: ''
     # TF (docs/frames.md): camera optical frames in world_frame on /tf_static.
     publish_tf: true
     # camera_frames: ['cam0_optical_frame', ...]  (unset: <camera namespace>_optical_frame)
@@ -67,6 +68,7 @@
       joint_std: 0.03
       joint_std_wide: 0.1
       refine_wide_fraction: 0.2
+      refine_samples_settled: 0
       seen_confidence: 0.3
       refine_prior_std: 0.2
       exclusion_radius: 0.25
