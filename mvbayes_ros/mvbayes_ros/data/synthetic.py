@@ -112,6 +112,32 @@ def _hip_centre(poses: np.ndarray) -> np.ndarray:
     return 0.5 * (poses[..., _J['left_hip'], :] + poses[..., _J['right_hip'], :])
 
 
+# BODY_25 joints placed by `ears_and_big_toes`: right ear, left ear, left and right big toe.
+BODY25_EARS_AND_TOES = (17, 18, 19, 22)
+EAR_BEHIND_NOSE_M, EAR_ABOVE_NOSE_M, EAR_HALF_WIDTH_M = 0.09, 0.03, 0.075
+TOE_AHEAD_OF_ANKLE_M, TOE_BELOW_ANKLE_M, TOE_MIN_HEIGHT_M = 0.14, 0.06, 0.02
+
+
+def ears_and_big_toes(poses: np.ndarray) -> np.ndarray:
+    """Plausible 3D ears and big toes of poses (P, 14, 3) -> (P, 4, 3), BODY25_EARS_AND_TOES.
+
+    The body's forward direction is horizontal, across the shoulders: ears sit behind and a
+    little above the nose, half a head apart; big toes ahead of and below the ankles.
+    """
+    poses = np.asarray(poses, float).reshape(-1, NUM_JOINTS, 3)
+    across = poses[:, _J['left_shoulder']] - poses[:, _J['right_shoulder']]
+    forward = np.cross(across, [0.0, 0.0, 1.0])
+    forward[:, 2] = 0.0
+    forward /= np.maximum(np.linalg.norm(forward, axis=-1, keepdims=True), 1e-6)
+    side = across / np.maximum(np.linalg.norm(across, axis=-1, keepdims=True), 1e-6)
+    head = poses[:, _J['nose']] - EAR_BEHIND_NOSE_M * forward + [0.0, 0.0, EAR_ABOVE_NOSE_M]
+    toes = poses[:, [_J['left_ankle'], _J['right_ankle']]] \
+        + TOE_AHEAD_OF_ANKLE_M * forward[:, None]
+    toes[..., 2] = np.maximum(toes[..., 2] - TOE_BELOW_ANKLE_M, TOE_MIN_HEIGHT_M)
+    return np.stack([head - EAR_HALF_WIDTH_M * side, head + EAR_HALF_WIDTH_M * side,
+                     toes[:, 0], toes[:, 1]], axis=1)
+
+
 def _turned(points: np.ndarray, angle) -> np.ndarray:
     """Points (..., 3) turned by `angle` (radians, broadcast over ...) about the z axis."""
     c, s = np.cos(angle), np.sin(angle)
@@ -311,6 +337,11 @@ class SceneConfig:
     # 'synthetic': the plain detections above; 'shelf_measured': BODY_25 detections with the
     # statistics of the real Shelf ones (`data.detection_model`), cross-person limb scores too.
     detection_model: str = 'synthetic'
+    # Also detect ears and big toes ('shelf_measured' only), placed from the head and the
+    # ankles (`ears_and_big_toes`): real OpenPose reports them, and the 4D Association peer's
+    # skeleton fitting needs them. They feed our head map too, as on real detections, and
+    # they change the measured model's draws for every joint (its miss rates see them).
+    ears_and_toes: bool = False
 
 
 @dataclass
@@ -563,6 +594,10 @@ class SyntheticScene:
         hidden = self._hidden[:, self.present(frame.index), frame.index]     # (C, P)
         num_people = len(frame.person_ids)
         hips = [_J['left_hip'], _J['right_hip']]
+        extra_uv = extra_depth = None
+        if self.config.ears_and_toes:
+            extra_uv, extra_depth = self.rig.project(ears_and_big_toes(frame.joints))
+            extra_in_view = self.rig.in_image(extra_uv) & (extra_depth > 0.1)
         out = []
         for cam in range(len(self.rig)):
             size = tuple(int(v) for v in self.rig.image_sizes[cam])
@@ -577,6 +612,12 @@ class SyntheticScene:
             uv25[:, BODY25_MID_HIP], depth25[:, BODY25_MID_HIP] = mid_uv[cam], mid_depth[cam]
             in_view25[:, BODY25_MID_HIP] = frame.in_view[cam][:, hips].any(axis=1)
             covered25[:, BODY25_MID_HIP] = frame.occluded[cam][:, hips].all(axis=1)
+            if extra_uv is not None:   # ears covered with the nose, big toes with the ankles
+                near = [_J['nose'], _J['nose'], _J['left_ankle'], _J['right_ankle']]
+                extra = list(BODY25_EARS_AND_TOES)
+                uv25[:, extra], depth25[:, extra] = extra_uv[cam], extra_depth[cam]
+                in_view25[:, extra] = extra_in_view[cam]
+                covered25[:, extra] = frame.occluded[cam][:, near]
             noisy = uv25 + rng.normal(0.0, jitter, uv25.shape) if jitter > 0 else uv25
             reported = in_view25 & ~hidden[cam][:, None] \
                 & np.all((noisy >= 0) & (noisy <= np.asarray(size) - 1.0), axis=-1)
@@ -700,7 +741,7 @@ def _body25_detections(frame: SyntheticFrame, cam: int, mid_hip_uv: np.ndarray, 
 
 
 def write_detection_layout(scene: SyntheticScene, out_dir, frames: Optional[Sequence[int]] = None,
-                           write_ground_truth: bool = True):
+                           write_ground_truth: bool = True, calibration_rig=None):
     """Write a scene in the Shelf detection layout (docs/data_formats.md).
 
     `calibration.json` (per camera K, RT, imgSize), `detections/<camera>.txt` with OpenPose
@@ -708,13 +749,15 @@ def write_detection_layout(scene: SyntheticScene, out_dir, frames: Optional[Sequ
     PAF score matrix between candidates: the limb's rendered affinity where both candidates
     belong to the same person and the limb was detected, else 0. Eyes, ears and feet stay
     empty. With `write_ground_truth`, `ground_truth.json` holds per frame the ids and 14-joint
-    3D positions (metres) of the people present.
+    3D positions (metres) of the people present. `calibration_rig` (default the scene's rig)
+    is the calibration written: a miscalibrated family's `tracker_rig`, whose cameras are
+    those of the scene, off by its calibration error.
     """
     out_dir = Path(out_dir)
     (out_dir / 'detections').mkdir(parents=True, exist_ok=True)
     frames = list(range(len(scene)) if frames is None else frames)
     calibration = {}
-    for cam in scene.rig.cameras:
+    for cam in (calibration_rig or scene.rig).cameras:
         rt = np.hstack([cam.R, cam.t[:, None]])
         calibration[cam.name] = {'K': cam.K.ravel().tolist(), 'RT': rt.ravel().tolist(),
                                  'imgSize': [int(cam.width), int(cam.height)]}

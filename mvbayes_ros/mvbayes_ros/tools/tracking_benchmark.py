@@ -23,68 +23,22 @@ status 3.
 import argparse
 import json
 import sys
-import time
 from typing import Optional, Sequence
 
 import numpy as np
 
 from .cli_params import add_param_argument, parse_params
-from .speed_benchmark import make_tracker
+from .scene_runs import run_tracker, scene_statistics
 from ..data.detection_model import DETECTION_MODELS
 from ..data.families.studio import make_studio_scene as make_scene
-from ..data.synthetic import SyntheticScene, write_detection_layout
-from ..evaluation.mot import (evaluate_tracking, JOINT_THRESHOLD_M, predictions_from_estimates,
-                              summarise)
+from ..data.synthetic import write_detection_layout
+from ..evaluation.mot import evaluate_tracking, JOINT_THRESHOLD_M, summarise
 
 GOAL_MOTA = 0.90
 GOAL_SWITCHES_PER_1000 = 1.0
 MAX_JOINT_STD = JOINT_THRESHOLD_M
 """Joints whose sample spread exceeds the scoring radius (10 cm) are not scored: the tracker
 says it does not know them that well, as a consumer reading its uncertainty would."""
-
-
-def run_tracker(scene: SyntheticScene, params: dict, confirmed_only: bool = False,
-                max_std: Optional[float] = None, include_lost: bool = False):
-    """Step a fresh tracker through the scene; return per-frame predictions and ms/frame.
-
-    Frames are rendered one at a time (a whole scene's part fields would take gigabytes).
-    Tracks in state 'lost' count only with `include_lost`; joints whose sample spread is
-    above `max_std` (m) not at all (None: every joint).
-    """
-    tracker = make_tracker(scene.rig, params)
-    predictions, times = [], []
-    for t in range(len(scene)):
-        fields = scene.frame(t).fields
-        start = time.perf_counter()
-        estimates = tracker.step(fields)
-        times.append(1000.0 * (time.perf_counter() - start))
-        kept = [e for e in estimates
-                if (include_lost or getattr(e, 'state', 'confirmed') != 'lost')
-                and (not confirmed_only or getattr(e, 'state', 'confirmed') == 'confirmed')]
-        predictions.append(predictions_from_estimates(kept, max_std))
-    return predictions, float(np.median(times))
-
-
-def scene_statistics(scene: SyntheticScene):
-    """Return the ground truth per frame and how hard the scene is.
-
-    Difficulty: person-frames, fraction of in-view joints occluded, fraction of joints that
-    at most one camera detects, entries and exits.
-    """
-    truth, views, occluded, in_view = [], [], 0, 0
-    for t in range(len(scene)):
-        frame = scene.frame(t)
-        truth.append((frame.person_ids, frame.joints))
-        views.append(frame.views_per_joint().ravel())
-        occluded += int(frame.occluded.sum())
-        in_view += int(frame.in_view.sum())
-    views = np.concatenate(views)
-    stats = {'person_frames': int(sum(len(ids) for ids, _ in truth)),
-             'occluded_fraction': occluded / max(in_view, 1),
-             'joints_in_at_most_one_view': float(np.mean(views <= 1)) if len(views) else 0.0,
-             'entries': int((scene.presence[:, 0] > 0).sum()),
-             'exits': int((scene.presence[:, 1] < len(scene)).sum())}
-    return truth, stats
 
 
 def run_scene(args, params, seed: int) -> dict:
