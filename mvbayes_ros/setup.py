@@ -80,6 +80,7 @@ setup(
             'part_fields_bandwidth = mvbayes_ros.tools.part_fields_bandwidth:main',
             'soak_benchmark = mvbayes_ros.tools.soak_benchmark:main',
             'detection_statistics = mvbayes_ros.tools.detection_statistics:main',
+            'studio_benchmark = mvbayes_ros.tools.studio_benchmark:main',
         ],
     },
 )

@@ -45,6 +45,7 @@ TOOL_MODULES = {
     'speed_benchmark': 'mvbayes_ros.tools.speed_benchmark',
     'part_fields_bandwidth': 'mvbayes_ros.tools.part_fields_bandwidth',
     'evaluate_models': 'mvbayes_ros.tools.evaluate_models',
+    'studio_benchmark': 'mvbayes_ros.tools.studio_benchmark',
 }
 RESULT = '{result}'   # in a part's arguments: where the tool writes its JSON
 WORK = '{work}'       # in a part's arguments: the part's scratch folder
@@ -137,6 +138,14 @@ def _studio_parts(options):
     ]
 
 
+def _studio_families_parts(options):
+    # The peer's row only where its driver is given (--peer PATH): it is not part of this
+    # project, and a record without it says so (its 'peer' is null).
+    peer = ['--peer', options.peer] if options.peer else []
+    return [Part('check_seeds', 'studio_benchmark',
+                 ['--seeds', 'check', *_threads(options), *peer, '--json', RESULT])]
+
+
 def _speed_parts(options):
     return [Part('grid', 'speed_benchmark', ['--threads', '2', '--json', RESULT])]
 
@@ -167,6 +176,10 @@ RECORDS: Dict[str, RecordSpec] = {spec.name: spec for spec in (
                "shipped defaults on scenes 0-4 (and initialisation only), the last release's "
                'tracker on scenes 0-4, shipped defaults on unseen scenes 5-9', '30 min',
                _studio_parts),
+    RecordSpec('studio_families', 'studio_families.json', 'every scene family of '
+               'data/families on its check seeds, real Shelf detection statistics; the 4D '
+               'Association peer beside ours with --peer PATH', '5 min per family',
+               _studio_families_parts),
     RecordSpec('speed', 'speed_2threads.json', 'milliseconds per frame, 2 torch threads, '
                'synthetic scenes, 3/5/8 cameras x 1..16 people (needs a quiet machine)',
                '5 min', _speed_parts),
@@ -457,6 +470,9 @@ def build_parser():
                         'two threads on a shared 2-core machine wait for each other)')
     parser.add_argument('--ablation-seeds', type=int, default=3, metavar='N',
                         help='ablations: tracker seeds 0..N-1 per configuration (default 3)')
+    parser.add_argument('--peer', metavar='PATH',
+                        help="studio_families: the 4D Association peer's batch driver "
+                             '(docs/benchmarks/peer.md); without it the record has no peer row')
     parser.add_argument('--index-only', action='store_true',
                         help='only rewrite docs/benchmarks/README.md')
     parser.add_argument('--tables', action='store_true',

@@ -2,16 +2,17 @@
 # SPDX-License-Identifier: MIT
 """Studio benchmark over every scene family, with the 4D Association peer's row where given.
 
-    studio_benchmark [--families a,b] [--seeds check|tune|5,6] [--frames N]
+    studio_benchmark [--families a,b] [--seeds check|tune|5,6] [--scenes N] [--frames N]
                      [--param name:=value] [--json PATH]
                      [--peer PATH [--peer-settings shelf|demo]] [--no-ears-and-toes]
 
 Every family of `data.families` (or those named) is run on its CHECK_SEEDS (default: seeds
-nothing was tuned on), its TUNE_SEEDS or the seeds given, with the family's default length
-(`--frames` shortens). Per family and tracker (`evaluation.family_score`): MOTA per joint
-(nose, wrists, ankles within 10 cm) and their mean, person-level ID switches (and per 300
-frames), MPJPE of matched people, time to converge of people who enter, milliseconds per frame,
-and the family's own `extra_metrics` where it defines them. A scene's `tracker_rig` (a
+nothing was tuned on), its TUNE_SEEDS or the seeds given, the first `--scenes` of them (default
+2; 0: all), with the family's default length (`--frames` shortens). Per family and tracker
+(`evaluation.family_score`): MOTA per joint (nose, wrists, ankles within 10 cm) and their mean,
+person-level ID switches (and per 300 frames), MPJPE of matched people, time to converge of
+people who enter, milliseconds per frame, and the family's own `extra_metrics` where it
+defines them. A scene's `tracker_rig` (a
 miscalibrated family's calibration) is what the trackers get.
 
 Detections are the families' default, `shelf_measured` (real Shelf statistics), with ears and
@@ -42,6 +43,9 @@ PEER = 'peer'
 GOAL_MOTA = 0.90
 GOAL_SWITCHES_PER_300 = 2.0
 """Issue 21's goals with real limb statistics: mean MOTA >= 0.90, <= 2 switches / 300 frames."""
+DEFAULT_SCENES = 2
+"""Scenes per family by default: a 300-frame scene takes about a minute per tracker on an idle
+2-core machine, and the run covers every family."""
 
 
 def family_seeds(family, choice: str) -> List[int]:
@@ -87,6 +91,7 @@ def run_family(name: str, args, params: dict, log=print) -> dict:
     """Run one family on its seeds with our tracker (and the peer); return its record."""
     family = load_family(name)
     seeds = family_seeds(family, args.seeds)
+    seeds = seeds[:args.scenes] if args.scenes else seeds
     max_std = args.max_joint_std if args.max_joint_std > 0 else None
     started = time.monotonic()
     scenes, per_tracker, extras = {}, {OURS: [], PEER: []}, {OURS: [], PEER: []}
@@ -167,6 +172,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--seeds', default='check',
                         help="'check' (default: the CHECK_SEEDS, never tuned on), 'tune', or "
                              'seeds like 5,6')
+    parser.add_argument('--scenes', type=int, default=DEFAULT_SCENES, metavar='N',
+                        help='the first N seeds of the set per family (default '
+                             f'{DEFAULT_SCENES}, to keep a run over every family short; 0: all)')
     parser.add_argument('--frames', type=int, default=None,
                         help="frames per scene (default: each family's DEFAULT_FRAMES)")
     parser.add_argument('--detections', choices=DETECTION_MODELS, default='shelf_measured',
@@ -203,6 +211,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         parser.error(str(err))
     if args.frames is not None and args.frames < 1:
         parser.error('--frames must be >= 1')
+    if args.scenes < 0:
+        parser.error('--scenes must be >= 0')
     if args.peer:
         from .peer_4d_association import check_peer_binary
         try:
