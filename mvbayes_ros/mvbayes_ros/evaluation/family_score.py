@@ -17,7 +17,9 @@ they are found at all.
 ground-truth objects, switches per 300 frames over all its frames), convergence is pooled
 over all entering people, milliseconds are the median of the scenes' medians.
 """
+from contextlib import contextmanager
 from typing import Dict, List, Optional, Sequence
+import warnings
 
 import numpy as np
 
@@ -30,8 +32,9 @@ SWITCH_WINDOW_FRAMES = 300
 
 def mpjpe_m(ground_truth: Sequence[Frame], predictions: Sequence[Frame]) -> Dict[str, float]:
     """Mean per-joint error (m) of matched people, and how many joint errors it averages."""
-    errors = [error for series in joint_errors(ground_truth, predictions).values()
-              for _, error in series]
+    with _quiet_empty_means():
+        per_person = joint_errors(ground_truth, predictions)
+    errors = [error for series in per_person.values() for _, error in series]
     stacked = np.concatenate(errors) if errors else np.zeros(0)
     given = stacked[~np.isnan(stacked)]
     return {'mpjpe_m': float(given.mean()) if len(given) else float('nan'),
@@ -44,10 +47,19 @@ def convergence_figures(ground_truth: Sequence[Frame], predictions: Sequence[Fra
     `frames` keeps every pair's value (None: never converged while there), so that scenes can
     be pooled; the summary gives the share converged and the median and 90th percentile.
     """
-    result = time_to_converge(ground_truth, predictions, entering_only=True)
+    with _quiet_empty_means():
+        result = time_to_converge(ground_truth, predictions, entering_only=True)
     frames = result.frames.ravel()
     return dict(_convergence_summary(frames), entering_people=int(len(result.person_ids)),
                 frames=[None if np.isnan(v) else float(v) for v in frames])
+
+
+@contextmanager
+def _quiet_empty_means():
+    """Silence numpy's note on a mean over no joints: a pair sharing none is simply no match."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings('ignore', 'Mean of empty slice', RuntimeWarning)
+        yield
 
 
 def _convergence_summary(frames: np.ndarray) -> dict:
@@ -64,8 +76,10 @@ def score_scene(ground_truth: Sequence[Frame], predictions: Sequence[Frame],
     report = evaluate_tracking(ground_truth, predictions)
     frames = len(ground_truth)
     switches = report.person.id_switches
+    with _quiet_empty_means():     # no predictions at all: precision has no value
+        mota = report.average['mota']
     return {'frames': frames,
-            'mota': report.average['mota'],
+            'mota': mota,
             'joints': {name: m.as_dict() for name, m in report.joints.items()},
             'person': report.person.as_dict(),
             'person_id_switches': int(switches),

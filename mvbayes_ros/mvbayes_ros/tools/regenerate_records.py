@@ -436,9 +436,16 @@ def models_lines(record: dict) -> List[str]:
     return [f'forecasts {errors("gru_mm")} mm', f'against {errors("zero_velocity_mm")} mm']
 
 
+def studio_family_rows(record: dict) -> List[str]:
+    """Return the README's per-family rows (ours and the peer's) from studio_families.json."""
+    from .studio_benchmark import table
+    families = record['parts']['check_seeds']['result']['families']
+    return table(families).splitlines()[2:]     # the rows, without the header and its rule
+
+
 TABLES = {'shelf': lambda r: [shelf_row(r)], 'ablations': ablation_rows,
           'campus_synthetic': campus_rows, 'tracking_studio': studio_rows,
-          'models': models_lines}
+          'models': models_lines, 'studio_families': studio_family_rows}
 
 
 def readme_tables() -> Dict[str, List[str]]:
