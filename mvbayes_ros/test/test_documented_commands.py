@@ -23,6 +23,7 @@ TOOLS = {
     'shelf_benchmark': 'mvbayes_ros.tools.shelf_benchmark',
     'speed_benchmark': 'mvbayes_ros.tools.speed_benchmark',
     'tracking_benchmark': 'mvbayes_ros.tools.tracking_benchmark',
+    'studio_benchmark': 'mvbayes_ros.tools.studio_benchmark',
     'evaluate_models': 'mvbayes_ros.tools.evaluate_models',
     'train_models': 'mvbayes_ros.models.train',
     'convert_dataset': 'mvbayes_ros.tools.convert_dataset',
