@@ -12,6 +12,7 @@ from pathlib import Path
 import stat
 import sys
 
+from mvbayes_ros.core.cameras import load_calibration
 from mvbayes_ros.core.skeleton import JOINT_INDEX, NUM_JOINTS
 from mvbayes_ros.data import synthetic
 from mvbayes_ros.data.body25 import BODY25_LIMBS
@@ -212,3 +213,18 @@ def test_tool_end_to_end_with_and_without_the_peer(tmp_path, capsys):
         studio_benchmark.main(argv + ['--seeds', 'five'])
     with pytest.raises(SystemExit):
         studio_benchmark.main(argv + ['--peer', str(tmp_path / 'absent')])
+
+
+def test_peer_gets_the_calibration_the_tracker_gets(tmp_path, monkeypatch):
+    scene = _tiny_scene(frames=1)
+    scene.tracker_rig = synthetic.make_ring_rig(3, image_size=(640, 480), radius=5.0)
+    written = []
+
+    def write(scene, out_dir, **options):
+        synthetic.write_detection_layout(scene, out_dir, **options)
+        written.append(load_calibration(Path(out_dir) / 'calibration.json'))
+    monkeypatch.setattr(peer_4d_association, 'write_detection_layout', write)
+    peer_4d_association.run_peer(_stand_in_peer(tmp_path / 'peer'), scene, work_dir=tmp_path)
+    points = np.random.default_rng(0).uniform(-1, 1, (10, 3)) + [0, 0, 1]
+    np.testing.assert_allclose(written[0].project(points)[0],
+                               scene.tracker_rig.project(points)[0], atol=1e-6)
