@@ -228,3 +228,14 @@ def test_peer_gets_the_calibration_the_tracker_gets(tmp_path, monkeypatch):
     points = np.random.default_rng(0).uniform(-1, 1, (10, 3)) + [0, 0, 1]
     np.testing.assert_allclose(written[0].project(points)[0],
                                scene.tracker_rig.project(points)[0], atol=1e-6)
+
+
+def test_scenes_get_ears_and_toes_unless_told_or_without_a_detection_model():
+    studio = load_family('studio')
+    scene = studio_benchmark.build_scene(studio, 5, 4, 'shelf_measured', True)
+    assert scene.config.ears_and_toes and len(scene) == 4
+    assert not studio_benchmark.build_scene(studio, 5, 4, 'shelf_measured', False) \
+        .config.ears_and_toes
+    assert not studio_benchmark.build_scene(studio, 5, 4, 'synthetic', True).config.ears_and_toes
+    assert len(studio_benchmark.build_scene(studio, 5, None, 'shelf_measured', True)) == \
+        studio.DEFAULT_FRAMES

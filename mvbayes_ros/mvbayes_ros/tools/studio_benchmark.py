@@ -24,6 +24,7 @@ alike; without it the peer's row is left out, and the output says so. Our joints
 spread is over 10 cm are not scored (as in tracking_benchmark; `--max-joint-std 0`: all).
 """
 import argparse
+from dataclasses import replace
 import json
 import sys
 import time
@@ -65,8 +66,10 @@ def build_scene(family, seed: int, frames: Optional[int], detections: str,
     """Make one scene of a family (its default length unless `frames`)."""
     scene = family.make_scene(seed, detection_model=detections,
                               num_frames=frames or family.DEFAULT_FRAMES)
-    # Frames are drawn when asked for, so the flag applies to every frame of the scene.
-    scene.config.ears_and_toes = ears_and_toes and detections != 'synthetic'
+    # Frames are drawn when asked for, so the flag applies to every frame of the scene; a
+    # copy of the config, in case a family shares one between its scenes.
+    wanted = ears_and_toes and scene.config.detection_model != 'synthetic'
+    scene.config = replace(scene.config, ears_and_toes=wanted)
     return scene
 
 
