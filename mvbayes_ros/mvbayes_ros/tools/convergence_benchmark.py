@@ -83,7 +83,8 @@ def run_scene(scene, runs: Dict[str, dict]) -> Dict:
     lost), the MOTA report (joints with a spread over 10 cm not scored, as
     tracking_benchmark does) and the median ms per frame.
     """
-    trackers = {name: make_tracker(scene.rig, params) for name, params in runs.items()}
+    rig = getattr(scene, 'tracker_rig', scene.rig)   # a miscalibrated family's believed rig
+    trackers = {name: make_tracker(rig, params) for name, params in runs.items()}
     predictions = {name: [] for name in runs}
     scored = {name: [] for name in runs}
     times = {name: [] for name in runs}
