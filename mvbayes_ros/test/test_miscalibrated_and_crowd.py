@@ -4,7 +4,7 @@
 from mvbayes_ros.data.families import crowd, load_family
 from mvbayes_ros.data.miscalibration import perturbed_rig, reprojection_error
 from mvbayes_ros.data.synthetic import BODY25_FROM_JOINTS14, make_ring_rig
-from mvbayes_ros.tools import tracking_benchmark
+from mvbayes_ros.tools import scene_runs, tracking_benchmark
 import numpy as np
 
 
@@ -66,7 +66,7 @@ def test_benchmarks_build_the_tracker_on_the_scenes_tracker_rig(monkeypatch):
         seen.append(rig)
         return Recorder()
 
-    monkeypatch.setattr(tracking_benchmark, 'make_tracker', fake_make_tracker)
+    monkeypatch.setattr(scene_runs, 'make_tracker', fake_make_tracker)
     tracking_benchmark.run_tracker(scene, {})
     assert seen == [scene.tracker_rig] and scene.tracker_rig is not scene.rig
 
