@@ -250,15 +250,19 @@ class DetectionSource:
 
     def __init__(self, dataset, name: str = 'detections', stride: float = 8,
                  sigma_px: float = 7.0, half_width_px: Optional[float] = None,
-                 paf_power: Optional[float] = None, metadata: Optional[dict] = None):
+                 paf_power: Optional[float] = None, metadata: Optional[dict] = None,
+                 head_map: Optional[str] = None):
+        from .head_map import DEFAULT_HEAD_MAP
         self.dataset = dataset
         self.name = name
         self.rig = self.dataset.rig
         self.frame_rate = self.dataset.frame_rate
         self.frames = self.dataset.frames
         self.options = {'stride': stride, 'sigma_px': sigma_px,
-                        'half_width_px': half_width_px, 'paf_power': paf_power}
-        self.metadata = dict(metadata or {})
+                        'half_width_px': half_width_px, 'paf_power': paf_power,
+                        'head_map': head_map or DEFAULT_HEAD_MAP}
+        # The head map changes the rendered fields: a bag of another one is not reused.
+        self.metadata = dict(metadata or {}, head_map=self.options['head_map'])
 
     def part_fields(self, index: int) -> List[Optional[PartFields]]:
         """Render all cameras of one frame."""
@@ -271,9 +275,11 @@ class ShelfSource(DetectionSource):
     """The Shelf detections (a folder in the Shelf layout, frames 300..) as a DatasetSource."""
 
     def __init__(self, root, stride: float = 8, sigma_px: float = 7.0,
-                 half_width_px: Optional[float] = None, paf_power: Optional[float] = None):
+                 half_width_px: Optional[float] = None, paf_power: Optional[float] = None,
+                 head_map: Optional[str] = None):
         from .shelf import load_shelf
-        super().__init__(load_shelf(root), 'shelf', stride, sigma_px, half_width_px, paf_power)
+        super().__init__(load_shelf(root), 'shelf', stride, sigma_px, half_width_px, paf_power,
+                         head_map=head_map)
 
 
 def read_bag_metadata(path) -> dict:

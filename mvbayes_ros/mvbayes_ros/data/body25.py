@@ -10,16 +10,18 @@ part-affinity scores between the candidates of its two joints (OpenPose's "PAF s
 rendering (data.render):
 
 - Confidence maps: a Gaussian per candidate (sigma 7 px by default) with the candidate's score
-  as peak height. Joints map one to one except the head: the `nose` map gets the candidates of
-  the nose, both eyes and both ears, as the authors' head channel is the maximum over these
-  five OpenPose channels.
+  as peak height. Joints map one to one except the head: by default (`head_map='nose_first'`,
+  `data.head_map`) the `nose` map has one peak per head, the nose, or where it was missed the
+  mean of the head's eyes and ears; `head_map='max_of_five'` gives it every nose, eye and ear
+  candidate, as the authors' head channel is the maximum over these five OpenPose channels.
 - PAFs: for every candidate pair of a limb a band (half width = stride by default) along the
   segment between the two candidates, with the unit direction times the pair's affinity.
   Limbs that BODY_25 has directly (arms, legs, neck-shoulders, neck-nose) use its scores. The
   others go through intermediate joints, and their affinity is composed along the chain by
   max-min: a(x, z) = max over candidates m of min(a(x, m), a(m, z)), i.e. the best chain's
   weakest link. neck-hip goes through MidHip, hip-hip through MidHip too; neck to eyes and ears
-  (which feed the head map) through the nose (and, for the ears, the eye or the shoulder).
+  (which feed the head map) through the nose (and, for the ears, the eye or the shoulder). With
+  one peak per head, the neck-nose band ends at that peak.
 
 Scores of the source's affinities can be raised to a power (the 4D Association reader uses
 0.2, a heuristic that lifts weak links); `paf_power=None` (default) keeps them as they are.
@@ -29,6 +31,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .head_map import DEFAULT_HEAD_MAP, HEAD_MAPS
 from .render import DEFAULT_SIGMA_PX, DEFAULT_STRIDE, render_confidence, render_paf
 from ..core.fields import PartFields
 from ..core.skeleton import JOINT_INDEX, LIMB_JOINT_NAMES
@@ -83,6 +86,7 @@ LIMB_CHAINS: Tuple[Tuple[Tuple[int, ...], ...], ...] = tuple(
     }.get((a, b), (_chain(a, b),))
     for a, b in LIMB_JOINT_NAMES
 )
+_NECK_NOSE_LIMB = LIMB_JOINT_NAMES.index(('neck', 'nose'))
 _LIMB_LOOKUP = {pair: (i, False) for i, pair in enumerate(BODY25_LIMBS)}
 _LIMB_LOOKUP.update({(b, a): (i, True) for i, (a, b) in enumerate(BODY25_LIMBS)})
 
@@ -132,11 +136,19 @@ def chain_affinity(dets: Body25Detections, chain: Sequence[int],
     return result
 
 
-def limb_segments(dets: Body25Detections,
-                  paf_power: Optional[float] = None) -> List[np.ndarray]:
-    """Per limb of the 14-joint model, the (m, 5) segments [xa, ya, xb, yb, affinity]."""
+def limb_segments(dets: Body25Detections, paf_power: Optional[float] = None,
+                  head_map: str = DEFAULT_HEAD_MAP) -> List[np.ndarray]:
+    """Per limb of the 14-joint model, the (m, 5) segments [xa, ya, xb, yb, affinity].
+
+    With a per-head `head_map` the neck-nose segments end at the rendered head candidates, with
+    the best affinity of the group's members.
+    """
     segments = []
-    for chains in LIMB_CHAINS:
+    for limb, chains in enumerate(LIMB_CHAINS):
+        if head_map != 'max_of_five' and limb == _NECK_NOSE_LIMB:
+            from .head_map import head_segments
+            segments.append(head_segments(dets, chains, paf_power, head_map))
+            continue
         # Chains to the same end joint are merged by max before the segments are made, so a
         # candidate pair is painted once.
         best: Dict[Tuple[int, int], np.ndarray] = {}
@@ -153,25 +165,39 @@ def limb_segments(dets: Body25Detections,
     return segments
 
 
-def joint_candidates(dets: Body25Detections) -> List[np.ndarray]:
-    """Per joint of the 14-joint model, the (n, 3) candidates [x, y, score] of its sources."""
-    return [np.concatenate([dets.joints[s] for s in sources]) for sources in JOINT_SOURCES]
+def joint_candidates(dets: Body25Detections,
+                     head_map: str = DEFAULT_HEAD_MAP) -> List[np.ndarray]:
+    """Per joint of the 14-joint model, the (n, 3) candidates [x, y, score] of its sources.
+
+    head_map picks the nose map's candidates (`data.head_map`): 'max_of_five' (the authors'
+    channel: every nose, eye and ear candidate), 'nose_first' or 'head_mean' (one per head).
+    """
+    if head_map == 'max_of_five':
+        return [np.concatenate([dets.joints[s] for s in sources]) for sources in JOINT_SOURCES]
+    from .head_map import head_candidates
+    nose = JOINT_INDEX['nose']
+    return [head_candidates(dets, head_map)[0] if j == nose else dets.joints[sources[0]]
+            for j, sources in enumerate(JOINT_SOURCES)]
 
 
 def to_part_fields(dets: Body25Detections, image_size: Tuple[int, int],
                    stride: float = DEFAULT_STRIDE, sigma_px: float = DEFAULT_SIGMA_PX,
                    half_width_px: Optional[float] = None,
-                   paf_power: Optional[float] = None) -> PartFields:
+                   paf_power: Optional[float] = None,
+                   head_map: str = DEFAULT_HEAD_MAP) -> PartFields:
     """Render one image's BODY_25 detections as 14-joint part fields.
 
     image_size is (width, height) in pixels; stride 8 gives the field size of a stride-8
     network (97 x 129 cells for Shelf's 1032 x 776 images). half_width_px defaults to the
-    stride. paf_power: optional exponent for the affinity scores (None: unchanged).
+    stride. paf_power: optional exponent for the affinity scores (None: unchanged). head_map:
+    how nose, eyes and ears make the nose map (`data.head_map`).
     """
     dets.validate()
+    if head_map not in HEAD_MAPS:
+        raise ValueError(f'head_map must be one of {HEAD_MAPS}, got {head_map!r}')
     half_width = float(stride) if half_width_px is None else half_width_px
-    conf = render_confidence(joint_candidates(dets), image_size, stride, sigma_px)
-    paf = render_paf(limb_segments(dets, paf_power), image_size, stride, half_width)
+    conf = render_confidence(joint_candidates(dets, head_map), image_size, stride, sigma_px)
+    paf = render_paf(limb_segments(dets, paf_power, head_map), image_size, stride, half_width)
     fields = PartFields(conf, paf, float(stride))
     fields.validate()
     return fields

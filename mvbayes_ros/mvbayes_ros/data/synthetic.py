@@ -22,6 +22,7 @@ import numpy as np
 
 from . import render
 from .body25 import to_part_fields
+from .head_map import DEFAULT_HEAD_MAP
 from .detection_model import check_detection_model, MeasuredDetectionModel
 from ..core.cameras import Camera, CameraRig
 from ..core.fields import FrameFields, PartFields
@@ -342,6 +343,8 @@ class SceneConfig:
     # skeleton fitting needs them. They feed our head map too, as on real detections, and
     # they change the measured model's draws for every joint (its miss rates see them).
     ears_and_toes: bool = False
+    # How nose, eyes and ears make the nose map of 'shelf_measured' detections (`data.head_map`).
+    head_map: str = DEFAULT_HEAD_MAP
 
 
 @dataclass
@@ -584,7 +587,7 @@ class SyntheticScene:
             half_width = cfg.paf_half_width_px or cfg.stride
             per_camera = [None if dropped[cam] else to_part_fields(
                 frame.body25[cam], tuple(self.rig.image_sizes[cam]), cfg.stride, cfg.sigma_px,
-                half_width) for cam in range(num_cams)]
+                half_width, head_map=cfg.head_map) for cam in range(num_cams)]
         if all(f is None for f in per_camera):  # FrameFields needs one camera: keep the first
             per_camera[0] = PartFields(*self._empty_fields(0), cfg.stride)
         frame.fields = FrameFields.stack(per_camera, stamp=t / cfg.fps)

@@ -77,7 +77,8 @@ class BenchmarkDataset:
 
 
 def shelf_dataset(last_frame: Optional[int] = None, ground_truth=None,
-                  use_ground_truth: bool = True) -> BenchmarkDataset:
+                  use_ground_truth: bool = True,
+                  head_map: Optional[str] = None) -> BenchmarkDataset:
     """Return the bundled Shelf session, scored on actors A1..A3.
 
     Without `ground_truth`: frames 300..last_frame (default and at most 450), scored with the
@@ -87,7 +88,7 @@ def shelf_dataset(last_frame: Optional[int] = None, ground_truth=None,
     Without ground truth (`use_ground_truth` False): frames 300..last_frame (default 600),
     tracked and not scored (e.g. for the consistency report).
     """
-    source = bags.ShelfSource(data_root() / 'shelf')
+    source = bags.ShelfSource(data_root() / 'shelf', head_map=head_map)
     if not use_ground_truth:
         return _unscored_shelf(source, last_frame)
     if ground_truth is None:
@@ -115,7 +116,7 @@ def shelf_dataset(last_frame: Optional[int] = None, ground_truth=None,
         calibration_file=data_root() / 'shelf' / 'calibration.json',
         params_files=[config_dir() / 'shelf.yaml'], frames=frames, pcp_truth=truth,
         pcp_actors=actors, tracking_truth={}, actor_label=lambda a: f'A{a + 1}',
-        bag_metadata={'first_frame': str(SHELF_FIRST)},
+        bag_metadata=dict(source.metadata, first_frame=str(SHELF_FIRST)),
         default_bag=Path('out/shelf_bag'), reference=SHELF_REFERENCE,
         figure_frames=[f for f in (320, 380, 440) if f <= last_frame] if last_frame <= SHELF_LAST
         else [340, 470, 560],
@@ -133,7 +134,7 @@ def _unscored_shelf(source, last_frame: Optional[int]) -> BenchmarkDataset:
         source=source, calibration_file=data_root() / 'shelf' / 'calibration.json',
         params_files=[config_dir() / 'shelf.yaml'], frames=frames, pcp_truth={},
         pcp_actors=(0, 1, 2), tracking_truth={}, actor_label=lambda a: f'A{a + 1}',
-        bag_metadata={'first_frame': str(SHELF_FIRST)}, default_bag=Path('out/shelf_bag'),
+        bag_metadata=dict(source.metadata, first_frame=str(SHELF_FIRST)), default_bag=Path('out/shelf_bag'),
         figure_frames=[f for f in (340, 470, 560) if f <= last_frame],
         notes=['no ground truth: tracks and latency only'])
 

@@ -24,6 +24,7 @@ import sys
 import time
 
 from ..data import bags
+from ..data.head_map import DEFAULT_HEAD_MAP, HEAD_MAPS
 from ..data.paths import data_root
 
 
@@ -46,7 +47,8 @@ def make_source(args):
     if args.dataset == 'shelf':
         root = args.root or data_root() / 'shelf'
         return bags.ShelfSource(root, stride=args.stride, sigma_px=args.sigma,
-                                half_width_px=args.half_width, paf_power=args.paf_power)
+                                half_width_px=args.half_width, paf_power=args.paf_power,
+                                head_map=args.head_map)
     if args.dataset == 'detections':
         from ..data.detection_layout import load_detection_recording
         if not args.root:
@@ -55,7 +57,7 @@ def make_source(args):
                                              use_ground_truth=False)
         return bags.DetectionSource(recording, 'detections', stride=args.stride,
                                     sigma_px=args.sigma, half_width_px=args.half_width,
-                                    paf_power=args.paf_power)
+                                    paf_power=args.paf_power, head_map=args.head_map)
     if args.dataset == 'campus_synthetic':
         from ..data import synthetic
         scene = synthetic.make_campus_scene(args.people, args.num_frames, args.seed,
@@ -83,6 +85,8 @@ def build_parser():
     parser.add_argument('--sigma', type=float, default=7.0, help='Gaussian sigma, pixels')
     parser.add_argument('--half-width', type=float, default=None,
                         help='PAF band half width in pixels (default: the stride)')
+    parser.add_argument('--head-map', choices=HEAD_MAPS, default=DEFAULT_HEAD_MAP,
+                        help='how nose, eyes and ears make the nose map (data.head_map)')
     parser.add_argument('--paf-power', type=float, default=None,
                         help='raise Shelf affinity scores to this power (source used 0.2)')
     parser.add_argument('--people', type=int, default=3, help='campus_synthetic: people')

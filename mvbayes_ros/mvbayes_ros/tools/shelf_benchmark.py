@@ -78,6 +78,7 @@ from .cli_params import add_param_argument, parse_param, parse_params  # noqa: F
 from .frame_accounting import describe, unaccounted_frames
 from ..core.skeleton import JOINT_INDEX, JOINT_NAMES, NUM_JOINTS
 from ..data import bags
+from ..data.head_map import DEFAULT_HEAD_MAP, HEAD_MAPS
 from ..evaluation.pcp import evaluate_pcp, PCPResult
 
 PACKAGE_SOURCE_DIR = Path(__file__).resolve().parents[2]
@@ -657,6 +658,8 @@ def build_parser():
                         'out/campus_synthetic/seed<S>_p<P>_f<F>)')
     parser.add_argument('--no-dds-profile', action='store_true',
                         help='do not give the children the Fast DDS large-data profile')
+    parser.add_argument('--head-map', choices=HEAD_MAPS, default=DEFAULT_HEAD_MAP,
+                        help='Shelf: how nose, eyes and ears make the nose map (data.head_map)')
     parser.add_argument('--tracker-module', default='mvbayes_ros.ros.tracker_node',
                         help='Python module run as the tracker node (python -m MODULE)')
     parser.add_argument('--domain-id', type=int, default=None,
@@ -671,7 +674,7 @@ def load_benchmark_dataset(args):
         if args.ablations and args.no_ground_truth:
             raise ValueError('--ablations scores PCP: not with --no-ground-truth')
         return datasets.shelf_dataset(args.last_frame, args.ground_truth,
-                                      not args.no_ground_truth)
+                                      not args.no_ground_truth, args.head_map)
     if args.ablations:
         raise ValueError("--ablations compares with the paper's Shelf table: only with "
                          '--dataset shelf')

@@ -36,6 +36,7 @@ from .cli_params import add_param_argument, parse_params
 from .scene_runs import run_tracker, SceneDifficulty
 from .tracking_benchmark import MAX_JOINT_STD
 from ..data.detection_model import DETECTION_MODELS
+from ..data.head_map import DEFAULT_HEAD_MAP, HEAD_MAPS
 from ..data.families import family_names, load_family
 from ..evaluation.family_score import combine_scenes, score_scene
 
@@ -62,14 +63,14 @@ def family_seeds(family, choice: str) -> List[int]:
 
 
 def build_scene(family, seed: int, frames: Optional[int], detections: str,
-                ears_and_toes: bool):
+                ears_and_toes: bool, head_map: str = DEFAULT_HEAD_MAP):
     """Make one scene of a family (its default length unless `frames`)."""
     scene = family.make_scene(seed, detection_model=detections,
                               num_frames=frames or family.DEFAULT_FRAMES)
     # Frames are drawn when asked for, so the flag applies to every frame of the scene; a
     # copy of the config, in case a family shares one between its scenes.
     wanted = ears_and_toes and scene.config.detection_model != 'synthetic'
-    scene.config = replace(scene.config, ears_and_toes=wanted)
+    scene.config = replace(scene.config, ears_and_toes=wanted, head_map=head_map)
     return scene
 
 
@@ -100,7 +101,7 @@ def run_family(name: str, args, params: dict, log=print) -> dict:
     scenes, per_tracker, extras = {}, {OURS: [], PEER: []}, {OURS: [], PEER: []}
     for seed in seeds:
         scene = build_scene(family, seed, args.frames, args.detections,
-                            not args.no_ears_and_toes)
+                            not args.no_ears_and_toes, args.head_map)
         difficulty = SceneDifficulty(scene)
         predictions, ms = run_tracker(scene, params, max_std=max_std, observe=difficulty.add)
         truth = scene.ground_truth()
@@ -186,6 +187,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help='leave ears and big toes out of the detections (the peer needs '
                              'them)')
     add_param_argument(parser)
+    parser.add_argument('--head-map', choices=HEAD_MAPS, default=DEFAULT_HEAD_MAP,
+                        help='how nose, eyes and ears make the nose map (data.head_map)')
     parser.add_argument('--max-joint-std', type=float, default=MAX_JOINT_STD, metavar='M',
                         help='score only our joints whose sample spread is at most M metres '
                              f'(default {MAX_JOINT_STD}; 0: every joint)')
@@ -243,7 +246,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
           'switches per 300 frames')
     if args.json:
         record = {'families': families, 'params': params, 'detections': args.detections,
-                  'ears_and_toes': not args.no_ears_and_toes,
+                  'ears_and_toes': not args.no_ears_and_toes, 'head_map': args.head_map,
                   'max_joint_std': args.max_joint_std,
                   'peer': {'binary': args.peer, 'settings': args.peer_settings,
                            'threads': args.peer_threads} if args.peer else None,
