@@ -16,7 +16,7 @@ SIZE = (320, 240)
 
 
 def detections(people):
-    """Build detections of people given as {BODY_25 joint name: (x, y, score)}, linked within a person.
+    """Build detections of people given as {BODY_25 joint name: (x, y, score)}.
 
     Every BODY_25 limb between two joints of the same person gets affinity 0.8; limbs across
     people 0.

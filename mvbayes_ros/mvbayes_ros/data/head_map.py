@@ -37,7 +37,7 @@ def _best_link(scores: np.ndarray) -> np.ndarray:
 
 
 def _neck_affinity(dets, chains, paf_power) -> dict:
-    """Return per head joint name the (n_neck, n_joint) best affinity over the chains ending there."""
+    """Return per head joint name the (n_neck, n_joint) best affinity of its chains."""
     from . import body25  # imports this module: not at load time
     best = {}
     for chain in chains:
@@ -124,7 +124,7 @@ def head_candidates(dets, head_map: str):
 
 
 def head_segments(dets, chains, paf_power: Optional[float], head_map: str) -> np.ndarray:
-    """Return the neck-nose (m, 5) segments from every neck to every head candidate it is linked to."""
+    """Return the neck-nose (m, 5) segments from each neck to each head linked to it."""
     from . import body25  # imports this module: not at load time
     heads, groups = head_candidates(dets, head_map)  # grouped as the map's candidates are
     neck_aff = _neck_affinity(dets, chains, paf_power)

@@ -22,8 +22,8 @@ import numpy as np
 
 from . import render
 from .body25 import to_part_fields
-from .head_map import DEFAULT_HEAD_MAP
 from .detection_model import check_detection_model, MeasuredDetectionModel
+from .head_map import DEFAULT_HEAD_MAP
 from ..core.cameras import Camera, CameraRig
 from ..core.fields import FrameFields, PartFields
 from ..core.skeleton import JOINT_INDEX, JOINT_NAMES, LIMBS, NUM_JOINTS, NUM_LIMBS

@@ -134,7 +134,8 @@ def _unscored_shelf(source, last_frame: Optional[int]) -> BenchmarkDataset:
         source=source, calibration_file=data_root() / 'shelf' / 'calibration.json',
         params_files=[config_dir() / 'shelf.yaml'], frames=frames, pcp_truth={},
         pcp_actors=(0, 1, 2), tracking_truth={}, actor_label=lambda a: f'A{a + 1}',
-        bag_metadata=dict(source.metadata, first_frame=str(SHELF_FIRST)), default_bag=Path('out/shelf_bag'),
+        bag_metadata=dict(source.metadata, first_frame=str(SHELF_FIRST)),
+        default_bag=Path('out/shelf_bag'),
         figure_frames=[f for f in (340, 470, 560) if f <= last_frame],
         notes=['no ground truth: tracks and latency only'])
 

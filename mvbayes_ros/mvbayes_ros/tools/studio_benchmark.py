@@ -36,8 +36,8 @@ from .cli_params import add_param_argument, parse_params
 from .scene_runs import run_tracker, SceneDifficulty
 from .tracking_benchmark import MAX_JOINT_STD
 from ..data.detection_model import DETECTION_MODELS
-from ..data.head_map import DEFAULT_HEAD_MAP, HEAD_MAPS
 from ..data.families import family_names, load_family
+from ..data.head_map import DEFAULT_HEAD_MAP, HEAD_MAPS
 from ..evaluation.family_score import combine_scenes, score_scene
 
 OURS = 'mvbayes_ros'
