@@ -78,8 +78,9 @@ def test_accuracy_guard(tmp_path, scenario):
 #
 # Shelf A1 is 100.00 in every row but fast PAF path (99.87) and refinement dropped (98.55).
 # The Shelf column is of the one-peak-per-head map (`data.head_map`, 'nose_first'); with the
-# authors' max_of_five it was 97.11 shipped, and own limb lengths and fast PAF gave 96.97. Re-seeding and merging
-# have no event in these short runs; the focused tests (test_core_mechanisms.py) guard them.
+# authors' max_of_five it was 97.11 shipped, and own limb lengths and fast PAF gave 96.97.
+# Re-seeding and merging have no event in these short runs; the focused tests
+# (test_core_mechanisms.py) guard them.
 # The bounds are tight on purpose: the runs are deterministic, and a change of the filter
 # that moves a figure must re-measure this table and say so.
 BOUNDS = {
