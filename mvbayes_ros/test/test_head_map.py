@@ -97,3 +97,15 @@ def test_unknown_head_map_is_refused():
     with pytest.raises(ValueError, match='head_map'):
         to_part_fields(detections([FRONT]), SIZE, head_map='maximum')
     assert DEFAULT_HEAD_MAP in HEAD_MAPS
+
+
+def test_a_bag_records_its_head_map():
+    """A bag rendered with another head map must not be reused (ensure_bag compares this)."""
+    from mvbayes_ros.data.bags import DetectionSource
+
+    class Recording:
+        rig, frame_rate, frames = None, 25.0, [0]
+
+    assert DetectionSource(Recording()).metadata['head_map'] == DEFAULT_HEAD_MAP
+    assert DetectionSource(Recording(), head_map='max_of_five').options['head_map'] == \
+        'max_of_five'
