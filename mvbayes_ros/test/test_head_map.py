@@ -45,11 +45,12 @@ def peaks(conf, floor=0.3):
     return np.array(ndimage.center_of_mass(local_max, labels, range(1, count + 1))).reshape(-1, 2)
 
 
-def test_default_head_map_has_one_peak_per_head_at_the_nose():
+def test_nose_first_has_one_peak_per_head_at_the_nose():
     """Ears among the detections must not add peaks beside the nose (the tracker lands on them)."""
-    fields = to_part_fields(detections([FRONT]), SIZE, stride=4, sigma_px=4)
+    fields = to_part_fields(detections([FRONT]), SIZE, stride=4, sigma_px=4,
+                            head_map='nose_first')
     found = peaks(fields.conf[NOSE])
-    assert len(found) == 1, f'{DEFAULT_HEAD_MAP}: head map peaks at cells {found.tolist()}'
+    assert len(found) == 1, f'nose_first: head map peaks at cells {found.tolist()}'
     assert np.allclose(found[0] * 4, (100, 100), atol=6)
 
 
