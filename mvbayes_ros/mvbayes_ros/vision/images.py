@@ -8,7 +8,7 @@ padded (step > width * bytes per pixel). Anything else, a zero size, a step or a
 that does not fit, raises `ImageError` with a short `reason` key for counting and a message
 saying what was wrong.
 """
-from typing import List, Optional, Sequence, Tuple
+from typing import Callable, List, Optional, Sequence, Tuple
 
 import cv2
 import numpy as np
@@ -167,3 +167,18 @@ def letterbox(image: np.ndarray, canvas: Tuple[int, int]) -> np.ndarray:
         return image
     return cv2.resize(image, (rw, rh),
                       interpolation=cv2.INTER_AREA if rw < w else cv2.INTER_LINEAR)
+
+
+def for_present_images(fields: Callable[[Sequence[np.ndarray]], list],
+                       images: Sequence[Optional[np.ndarray]]) -> list:
+    """Run `fields` once on the images that are there; None in the places of missing ones.
+
+    A camera whose image did not come (None) must not stop the others' frame: both 2D front
+    ends batch the images they have and leave the missing cameras out.
+    """
+    given = [k for k, image in enumerate(images) if image is not None]
+    result: list = [None] * len(images)
+    if given:
+        for k, f in zip(given, fields([images[k] for k in given])):
+            result[k] = f
+    return result

@@ -26,7 +26,7 @@ from typing import Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from .coco17_fields import to_part_fields
-from .images import checked_sizes, letterbox
+from .images import checked_sizes, for_present_images, letterbox
 from .movenet import decode, HEAD_NAMES, MoveNetSpec, People, people_in_image, SPEC_METADATA_KEY
 from .onnx_session import open_session
 from ..core.fields import PartFields
@@ -132,9 +132,4 @@ class MoveNetNetwork:
     def fields_or_none(self, images: Sequence[Optional[np.ndarray]]
                        ) -> List[Optional[PartFields]]:
         """Part fields per image, None where the image is None (one call for the others)."""
-        given = [k for k, image in enumerate(images) if image is not None]
-        result: List[Optional[PartFields]] = [None] * len(images)
-        if given:
-            for k, f in zip(given, self.fields([images[k] for k in given])):
-                result[k] = f
-        return result
+        return for_present_images(self.fields, images)

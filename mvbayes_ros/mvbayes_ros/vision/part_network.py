@@ -35,7 +35,7 @@ from typing import Dict, List, Optional, Sequence, Tuple, Union
 import cv2
 import numpy as np
 
-from .images import checked_sizes, decode_image, ImageError, letterbox
+from .images import checked_sizes, decode_image, for_present_images, ImageError, letterbox
 from .layout import FieldMapping, load_spec, PartNetworkSpec
 from .onnx_session import open_session
 from ..core.fields import PartFields
@@ -204,12 +204,7 @@ class PartNetwork:
     def fields_or_none(self, images: Sequence[Optional[np.ndarray]]
                        ) -> List[Optional[PartFields]]:
         """Part fields per image, None where the image is None (one call for the others)."""
-        given = [k for k, image in enumerate(images) if image is not None]
-        result: List[Optional[PartFields]] = [None] * len(images)
-        if given:
-            for k, f in zip(given, self.fields([images[k] for k in given])):
-                result[k] = f
-        return result
+        return for_present_images(self.fields, images)
 
     def fields_from_messages(self, msgs: Sequence, expected_sizes=None
                              ) -> Tuple[List[Optional[PartFields]], List[Optional[ImageError]]]:
