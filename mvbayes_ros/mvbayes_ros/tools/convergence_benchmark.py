@@ -25,6 +25,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from .cli_params import add_param_argument, parse_params
+from .scene_runs import tracker_rig
 from .speed_benchmark import make_tracker
 from .tracking_benchmark import MAX_JOINT_STD
 from ..core.skeleton import JOINT_NAMES
@@ -83,8 +84,7 @@ def run_scene(scene, runs: Dict[str, dict]) -> Dict:
     lost), the MOTA report (joints with a spread over 10 cm not scored, as
     tracking_benchmark does) and the median ms per frame.
     """
-    rig = getattr(scene, 'tracker_rig', scene.rig)   # a miscalibrated family's believed rig
-    trackers = {name: make_tracker(rig, params) for name, params in runs.items()}
+    trackers = {name: make_tracker(tracker_rig(scene), params) for name, params in runs.items()}
     predictions = {name: [] for name in runs}
     scored = {name: [] for name in runs}
     times = {name: [] for name in runs}
