@@ -104,7 +104,7 @@ def test_compose_affinity_is_max_min():
 def test_head_map_gets_nose_eye_and_ear_candidates():
     dets = _detections({B25['nose']: [[100, 100, 0.9]], B25['right_ear']: [[90, 100, 0.5]],
                         B25['left_eye']: [[105, 95, 0.7]], B25['neck']: [[100, 140, 0.8]]})
-    cands = joint_candidates(dets)
+    cands = joint_candidates(dets, 'max_of_five')  # the authors' head channel
     assert len(cands[JOINT_INDEX['nose']]) == 3
     assert len(cands[JOINT_INDEX['neck']]) == 1
     assert sum(len(c) for c in cands) == 4

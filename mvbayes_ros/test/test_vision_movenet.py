@@ -162,15 +162,55 @@ def test_neck_is_the_shoulder_midpoint_with_the_lower_score():
     np.testing.assert_allclose(cands[JOINT_INDEX['left_shoulder']], [[100, 50, 0.9]])
 
 
-def test_head_map_takes_nose_eyes_and_ears_and_low_scores_are_dropped():
-    kp = person({'nose': (50, 20), 'left_eye': (55, 15), 'right_eye': (45, 15),
-                 'left_ear': (60, 18), 'right_ear': (40, 18)},
-                {'nose': 0.9, 'left_eye': 0.8, 'right_eye': 0.7, 'left_ear': 0.05,
-                 'right_ear': 0.3})
-    head = coco17_fields.joint_candidates(kp, 0.1)[JOINT_INDEX['nose']]
+HEAD = {'nose': (50, 20), 'left_eye': (55, 15), 'right_eye': (45, 15),
+        'left_ear': (60, 18), 'right_ear': (40, 18)}
+
+
+def test_max_of_five_head_map_takes_nose_eyes_and_ears_and_low_scores_are_dropped():
+    kp = person(HEAD, {'nose': 0.9, 'left_eye': 0.8, 'right_eye': 0.7, 'left_ear': 0.05,
+                       'right_ear': 0.3})
+    head = coco17_fields.joint_candidates(kp, 0.1, 'max_of_five')[JOINT_INDEX['nose']]
     # the left ear (0.05) is below min_score
     assert sorted(map(tuple, head.tolist())) == [(40, 18, 0.3), (45, 15, 0.7), (50, 20, 0.9),
                                                  (55, 15, 0.8)]
+
+
+def test_nose_first_head_map_is_the_nose_else_the_eyes_else_the_ears():
+    scores = {'nose': 0.9, 'left_eye': 0.8, 'right_eye': 0.4, 'left_ear': 0.6, 'right_ear': 0.3}
+    nose = JOINT_INDEX['nose']
+    # the default: one peak per person, at the nose where it is kept
+    head = coco17_fields.joint_candidates(person(HEAD, scores), 0.1)[nose]
+    np.testing.assert_allclose(head, [[50, 20, 0.9]])
+    # nose dropped: the eyes' score-weighted mean (the ears stay out), the better eye's score
+    no_nose = dict(scores, nose=0.05)
+    head = coco17_fields.joint_candidates(person(HEAD, no_nose), 0.1, 'nose_first')[nose]
+    np.testing.assert_allclose(head, [[(55 * 0.8 + 45 * 0.4) / 1.2, 15, 0.8]])
+    # a head seen from behind: the ears' mean
+    back = dict(no_nose, left_eye=0.0, right_eye=0.0)
+    head = coco17_fields.joint_candidates(person(HEAD, back), 0.1, 'nose_first')[nose]
+    np.testing.assert_allclose(head, [[(60 * 0.6 + 40 * 0.3) / 0.9, 18, 0.6]])
+    # head_mean: nose and eyes together
+    head = coco17_fields.joint_candidates(person(HEAD, scores), 0.1, 'head_mean')[nose]
+    np.testing.assert_allclose(head, [[(50 * 0.9 + 55 * 0.8 + 45 * 0.4) / 2.1,
+                                       (20 * 0.9 + 15 * 1.2) / 2.1, 0.9]])
+    # nothing of the head kept: no peak, and no neck-head limb
+    kp = person(dict(HEAD, left_shoulder=(70, 40), right_shoulder=(30, 40)),
+                dict(back, left_ear=0.0, right_ear=0.0, left_shoulder=0.9, right_shoulder=0.9))
+    assert len(coco17_fields.joint_candidates(kp, 0.1)[nose]) == 0
+    assert len(coco17_fields.limb_segments(kp, 0.1)[LIMB_NAMES.index('neck-nose')]) == 0
+
+
+def test_the_neck_head_limb_goes_to_each_persons_own_head_peak():
+    one = person(dict(HEAD, left_shoulder=(70, 40), right_shoulder=(30, 40)))
+    other = one.copy()
+    other[..., 0] += 200
+    kp = np.concatenate([one, other])
+    limb = LIMB_NAMES.index('neck-nose')
+    np.testing.assert_allclose(coco17_fields.limb_segments(kp, 0.1)[limb],
+                               [[50, 40, 50, 20, 1.0], [250, 40, 250, 20, 1.0]])
+    assert len(coco17_fields.limb_segments(kp, 0.1, 'max_of_five')[limb]) == 10
+    with pytest.raises(ValueError, match='head_map'):
+        coco17_fields.to_part_fields(kp, (320, 120), head_map='maximum')
 
 
 def test_limbs_join_each_persons_own_joints():

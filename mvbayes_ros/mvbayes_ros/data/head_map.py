@@ -21,7 +21,7 @@ from typing import List, Optional, Tuple
 import numpy as np
 
 HEAD_MAPS = ('max_of_five', 'nose_first', 'head_mean')
-DEFAULT_HEAD_MAP = 'max_of_five'
+DEFAULT_HEAD_MAP = 'nose_first'
 HEAD_LINK_MIN = 0.05
 
 _HEAD_JOINTS = ('nose', 'right_eye', 'left_eye', 'right_ear', 'left_ear')

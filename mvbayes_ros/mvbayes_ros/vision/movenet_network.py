@@ -30,6 +30,7 @@ from .images import checked_sizes, for_present_images, letterbox
 from .movenet import decode, HEAD_NAMES, MoveNetSpec, People, people_in_image, SPEC_METADATA_KEY
 from .onnx_session import open_session
 from ..core.fields import PartFields
+from ..data.head_map import DEFAULT_HEAD_MAP, HEAD_MAPS
 from ..data.render import DEFAULT_SIGMA_PX, DEFAULT_STRIDE
 
 # The short side of the input may be cut to the multiple of 32 below what the images need when
@@ -44,8 +45,13 @@ class MoveNetNetwork:
     def __init__(self, model_path: Union[str, Path], input_size: Optional[int] = None,
                  device: str = 'cpu', num_threads: int = 0, min_person_score: float = 0.2,
                  min_keypoint_score: float = 0.2, field_stride: float = DEFAULT_STRIDE,
-                 sigma_px: float = DEFAULT_SIGMA_PX):
-        """Load the model; input_size is the long side of the network input (pixels)."""
+                 sigma_px: float = DEFAULT_SIGMA_PX, head_map: str = DEFAULT_HEAD_MAP):
+        """Load the model; input_size is the long side of the network input (pixels).
+
+        head_map: how nose, eyes and ears make the head map (vision.coco17_fields).
+        """
+        if head_map not in HEAD_MAPS:
+            raise ValueError(f'head_map must be one of {HEAD_MAPS}, got {head_map!r}')
         self.model_path = Path(model_path)
         self.session = open_session(self.model_path, device, num_threads, 'MoveNet model')
         meta = self.session.get_modelmeta().custom_metadata_map
@@ -64,6 +70,7 @@ class MoveNetNetwork:
         self.min_keypoint_score = float(min_keypoint_score)
         self.field_stride = float(field_stride)
         self.sigma_px = float(sigma_px)
+        self.head_map = head_map
         self.providers = self.session.get_providers()
         self.last_timing_ms: Dict[str, float] = {}
 
@@ -123,7 +130,7 @@ class MoveNetNetwork:
         rendered = time.perf_counter()
         result = [to_part_fields(p.keypoints, (image.shape[1], image.shape[0]),
                                  self.field_stride, self.sigma_px,
-                                 min_score=self.min_keypoint_score)
+                                 min_score=self.min_keypoint_score, head_map=self.head_map)
                   for p, image in zip(found, images)]
         done = time.perf_counter()
         self.last_timing_ms.update(map=1e3 * (done - rendered), total=1e3 * (done - start))
