@@ -64,24 +64,26 @@ def test_accuracy_guard(tmp_path, scenario):
 
 
 # Figures with seed 0 and one torch thread, as shipped and with one break each (the breaks of
-# scripts/mutation_check.py; "=" : the same figures as shipped):
+# scripts/mutation_check.py; "=" : the same figures as shipped). Shelf with the shipped head
+# map, nose_first (with max_of_five, the default before, shipped A3 was 97.11):
 #
-#   break                          Shelf A3   Campus aAvg  Campus MOTA  studio MOTA  studio FP
-#   none (shipped)                  97.11      96.33        0.851        0.905        7
-#   claimed peaks never applied       =          =            =          0.894       10
-#   own limb lengths never learnt   96.97      96.11        0.844        0.876       10
-#   fast PAF path: PAF term = 1     96.97      96.28        0.853        0.907        7
-#   SUS does nothing                96.45      94.94        0.793        0.847        8
-#   GRU forecast ignored            96.84      85.11        0.473        0.816       20
-#   refinement dropped              94.74      57.44       -0.356        0.869        0
-#   no re-seeding, no merge           =          =            =            =          =
+#   break                          Shelf A1  Shelf A3  Campus aAvg  Campus MOTA  studio MOTA  FP
+#   none (shipped)                 100.00    96.97     96.33        0.851        0.905        7
+#   claimed peaks never applied      =         =         =            =          0.894       10
+#   own limb lengths never learnt    =         =       96.11        0.844        0.876       10
+#   fast PAF path: PAF term = 1     99.87      =       96.28        0.853        0.907        7
+#   SUS does nothing                 =       96.71     94.94        0.793        0.847        8
+#   GRU forecast ignored             =       96.84     85.11        0.473        0.816       20
+#   refinement dropped              98.55    96.45     57.44       -0.356        0.869        0
+#   no re-seeding, no merge          =         =         =            =            =          =
 #
-# Shelf A1 is 100.00 in every row but refinement dropped (99.34). Re-seeding and merging
-# have no event in these short runs; the focused tests (test_core_mechanisms.py) guard them.
+# Shelf has 2 track ids in every row. The Campus and studio scenes have no eyes or ears, so the
+# head map does not touch them. Re-seeding and merging have no event in these short runs; the
+# focused tests (test_core_mechanisms.py) guard them.
 # The bounds are tight on purpose: the runs are deterministic, and a change of the filter
 # that moves a figure must re-measure this table and say so.
 BOUNDS = {
-    'shelf': {'A1': (99.0, 100.0), 'A3': (97.0, 100.0), 'track_ids': (2, 3)},
+    'shelf': {'A1': (99.5, 100.0), 'A3': (96.9, 100.0), 'track_ids': (2, 3)},
     'campus': {'aAvg': (96.3, 100.0), 'mota': (0.848, 1.0), 'track_ids': (3, 3)},
     'studio': {'mota': (0.90, 1.0), 'person_false_positives': (0, 8),
                'person_misses': (0, 2), 'switches_per_1000': (0.0, 1.0)},
