@@ -110,3 +110,29 @@ def test_a_bag_records_its_head_map():
     assert DetectionSource(Recording()).metadata['head_map'] == DEFAULT_HEAD_MAP
     assert DetectionSource(Recording(), head_map='max_of_five').options['head_map'] == \
         'max_of_five'
+
+
+@pytest.mark.parametrize('recorded, rebuilt', [(DEFAULT_HEAD_MAP, False), ('max_of_five', True),
+                                               (None, True)])
+def test_a_bag_of_another_or_no_head_map_is_rebuilt(tmp_path, monkeypatch, recorded, rebuilt):
+    """Bags of earlier releases (max_of_five, or no head_map key at all) are not reused."""
+    from types import SimpleNamespace
+
+    from mvbayes_ros.data import bags
+    from mvbayes_ros.tools.benchmark_datasets import ensure_bag
+    import yaml
+    custom = {'mvbayes.first_frame': '300', 'mvbayes.num_frames': '5'}
+    if recorded:
+        custom['mvbayes.head_map'] = recorded
+    bag = tmp_path / 'bag'
+    bag.mkdir()
+    (bag / 'metadata.yaml').write_text(yaml.safe_dump(
+        {'rosbag2_bagfile_information': {'custom_data': custom}}))
+    written = []
+    monkeypatch.setattr(bags, 'write_bag', lambda *a, **k: written.append(a) or SimpleNamespace(
+        frames=5, size_bytes=0))
+    dataset = SimpleNamespace(bag_metadata={'head_map': DEFAULT_HEAD_MAP, 'first_frame': '300'},
+                              frames=list(range(300, 305)), frame_index=lambda f: f - 300,
+                              source=None)
+    assert ensure_bag(dataset, bag, log=lambda *a: None) == bag
+    assert bool(written) == rebuilt
