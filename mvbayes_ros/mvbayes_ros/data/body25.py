@@ -10,10 +10,11 @@ part-affinity scores between the candidates of its two joints (OpenPose's "PAF s
 rendering (data.render):
 
 - Confidence maps: a Gaussian per candidate (sigma 7 px by default) with the candidate's score
-  as peak height. Joints map one to one except the head: by default (`head_map='max_of_five'`,
-  `data.head_map`) the `nose` map gets every nose, eye and ear candidate, as the authors' head
-  channel is the maximum over these five OpenPose channels; `head_map='nose_first'` gives it
-  one peak per head, the nose, or where it was missed the mean of the head's eyes and ears.
+  as peak height. Joints map one to one except the head: by default (`head_map='nose_first'`,
+  `data.head_map`) the `nose` map has one peak per head, the nose, or where it was missed the
+  mean of the head's eyes (of its ears where both eyes were missed too);
+  `head_map='max_of_five'` gives it every nose, eye and ear candidate, as the authors' head
+  channel is the maximum over these five OpenPose channels.
 - PAFs: for every candidate pair of a limb a band (half width = stride by default) along the
   segment between the two candidates, with the unit direction times the pair's affinity.
   Limbs that BODY_25 has directly (arms, legs, neck-shoulders, neck-nose) use its scores. The

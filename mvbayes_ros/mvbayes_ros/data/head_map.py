@@ -2,11 +2,13 @@
 # SPDX-License-Identifier: MIT
 """How BODY_25's nose, eyes and ears make the 14-joint model's single head (`nose`) map.
 
+- 'nose_first' (default): one peak per head: the nose where it was detected, else the
+  score-weighted mean of the head's eyes, or of its ears where both eyes were missed too (a
+  head seen from behind: the mean of its two ears). Measured better than 'max_of_five'
+  wherever ears are detected, neutral on Shelf (docs/tracker.md).
 - 'max_of_five': every nose, eye and ear candidate is a peak (the authors' head channel is the
   maximum over these five OpenPose channels). A head seen with its ears then has up to five
   peaks 3-10 cm apart, and triangulation and refinement can settle on an ear.
-- 'nose_first': one peak per head: the nose where it was detected, else the score-weighted
-  mean of the head's eyes and ears (e.g. a head seen from behind: the mean of its two ears).
 - 'head_mean': one peak per head at the score-weighted mean of its nose and eyes (ears only
   where both are missed).
 
