@@ -17,12 +17,13 @@ import torch
 
 from .cameras import CameraRig
 from .caps import strongest_rows
+from .limb_graph import could_hold_person
 from .generation import complete_with_template
 from .local_maxima import max_3x3, strongest_local_maxima  # noqa: F401 (max_3x3: API)
 from .multiview_joints import consolidate_joint
 from .observation import FrameObservation
+from .pair_matches import match_peaks
 from .skeleton import LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
-from .triangulation import epipolar_distance, reprojection_error, triangulate_dlt
 
 
 @dataclass
@@ -92,18 +93,35 @@ class PoseInitialiser:
         self.fundamentals = {(a, b): rig.fundamental(a, b)
                              for a in range(len(rig)) for b in range(len(rig)) if a < b}
         self.limb_range = np.array(LIMB_LENGTH_RANGE)
+        self._fundamentals = np.zeros((len(rig), len(rig), 3, 3))
+        for (a, b), fundamental in self.fundamentals.items():
+            self._fundamentals[a, b] = fundamental
 
-    def candidates(self, obs: FrameObservation, conf: torch.Tensor, peak_filter=None):
+    def candidates(self, obs: FrameObservation, conf: torch.Tensor, peak_filter=None,
+                   peak_mask=None):
         """All pose candidates in the (already subtracted) maps, best first.
 
         `peak_filter(peaks) -> peaks` removes peaks of tracked people when the subtraction
-        works on peaks rather than maps.
+        works on peaks rather than maps; `peak_mask(peaks) -> (P,) bool` does the same by
+        naming the peaks to keep, which lets the frame's own peaks reuse the frame's pair
+        matches (`frame_pair_points`).
         """
         peaks = frame_peaks(obs, conf, self.config.peak_threshold,
                             self.config.max_peaks_per_map)
+        pairs = None
+        if peak_mask is not None:
+            keep = peak_mask(peaks)
+            if conf is obs.conf:
+                pairs = self.frame_pair_points(obs, keep)
+            peaks = peaks[keep]
         if peak_filter is not None:
             peaks = peak_filter(peaks)
-        joints = self.joint_points(peaks, obs.present)
+            pairs = None
+        if pairs is None:
+            pairs = self.pair_points(peaks, obs.present)
+        if not could_hold_person(pairs[1], self.config.min_joints):
+            return []
+        joints = self.joint_points(peaks, obs.present, pairs)
         people = self.assemble(obs, joints)
         return self.score(obs, people)
 
@@ -119,75 +137,39 @@ class PoseInitialiser:
 
         generators: the rows of `peaks` whose pair triangulated each point.
         """
-        cfg = self.config
-        empty = [(np.zeros((0, 4)), np.zeros((0, 2), int)) for _ in range(NUM_JOINTS)]
         if len(peaks) == 0:
-            return np.zeros((0, 2)), empty
-        cams = peaks[:, 0].astype(int)
-        undistorted = peaks[:, 2:4].copy()
-        for c in np.unique(cams):
-            mask = cams == c
-            undistorted[mask] = self.rig.undistort_pixels(c, peaks[mask, 2:4])
-        matches = []                     # (a, b, ia, ib) of every pair with matches
-        for (a, b), fundamental in self.fundamentals.items():
-            if not (present[a] and present[b]):
-                continue
-            ia, ib = np.flatnonzero(cams == a), np.flatnonzero(cams == b)
-            if len(ia) == 0 or len(ib) == 0:
-                continue
-            same_joint = peaks[ia, 1][:, None] == peaks[ib, 1][None, :]
-            dist = epipolar_distance(fundamental, undistorted[ia], undistorted[ib])
-            pa, pb = np.nonzero(same_joint & (dist < cfg.epipolar_threshold_px))
-            if len(pa) == 0:
-                continue
-            matches.append((a, b, ia[pa], ib[pb]))
-        if not matches:
-            return undistorted, empty
-        # One DLT for the matches of all pairs: each point's SVD is its own, so the result
-        # is the per-pair one, without a batch of small numpy calls per pair.
-        projections = self.rig.projection_matrices
-        counts = [len(ia) for _, _, ia, _ in matches]
-        all_a = np.concatenate([ia for _, _, ia, _ in matches])
-        all_b = np.concatenate([ib for _, _, _, ib in matches])
-        xyz_all, _ = triangulate_dlt(
-            np.repeat(np.stack([projections[a] for a, _, _, _ in matches]), counts, axis=0),
-            np.repeat(np.stack([projections[b] for _, b, _, _ in matches]), counts, axis=0),
-            undistorted[all_a], undistorted[all_b])
-        per_joint = [[] for _ in range(NUM_JOINTS)]
-        for (a, b, ia, ib), xyz in zip(matches, np.split(xyz_all, np.cumsum(counts)[:-1])):
-            proj_a, proj_b = projections[a], projections[b]
-            err = np.maximum(reprojection_error(proj_a, xyz, undistorted[ia]),
-                             reprojection_error(proj_b, xyz, undistorted[ib]))
-            ok = np.isfinite(xyz).all(1) & (err < cfg.reprojection_threshold_px)
-            if cfg.world_bounds is not None:
-                lo, hi = np.asarray(cfg.world_bounds[:3]), np.asarray(cfg.world_bounds[3:])
-                ok &= np.all((xyz >= lo) & (xyz <= hi), axis=1)
-            weight = peaks[ia, 4] * peaks[ib, 4]
-            joint = peaks[ia, 1].astype(int)
-            for jt in np.unique(joint[ok]):
-                sel = ok & (joint == jt)
-                per_joint[jt].append((np.hstack([xyz[sel], weight[sel, None]]),
-                                      np.stack([ia[sel], ib[sel]], 1)))
-        result = []
-        for found in per_joint:
-            if not found:
-                result.append(empty[0])
-                continue
-            points = np.vstack([p for p, _ in found])
-            generators = np.vstack([g for _, g in found])
-            kept = strongest_rows(points[:, 3], cfg.max_points_per_joint)
-            result.append((points[kept], generators[kept]))
-        return undistorted, result
+            return np.zeros((0, 2)), [(np.zeros((0, 4)), np.zeros((0, 2), int))
+                                      for _ in range(NUM_JOINTS)]
+        matches = match_peaks(peaks, present, self.rig, self._fundamentals, self.config)
+        return matches.per_joint(None, self.config.max_points_per_joint)
 
-    def joint_points(self, peaks: np.ndarray, present: np.ndarray):
+    def frame_pair_points(self, obs: FrameObservation, keep: np.ndarray = None):
+        """`pair_points` of the frame's own peaks (`frame_peaks`) where `keep` (P,) is set.
+
+        The matches of all the frame's peaks are computed once per frame (the proposals and
+        every initialisation round use subsets of them, `pair_matches`).
+        """
+        cfg = self.config
+        key = ('pair_matches', float(cfg.peak_threshold), int(cfg.max_peaks_per_map))
+        if key not in obs.derived:
+            peaks = frame_peaks(obs, obs.conf, cfg.peak_threshold, cfg.max_peaks_per_map)
+            obs.derived[key] = None if len(peaks) == 0 else \
+                match_peaks(peaks, obs.present, self.rig, self._fundamentals, cfg)
+        matches = obs.derived[key]
+        if matches is None:
+            return self.pair_points(np.zeros((0, 5)), obs.present)
+        return matches.per_joint(keep, cfg.max_points_per_joint)
+
+    def joint_points(self, peaks: np.ndarray, present: np.ndarray, pairs=None):
         """Per joint, the (K, 4) 3D joints [x, y, z, weight] that limb assembly starts from.
 
         Pairwise points, merged by the peaks they share (`multiview_joints`, when
-        `multiview_joints` is on), then clustered with eps_j.
+        `multiview_joints` is on), then clustered with eps_j. `pairs`: `pair_points(peaks,
+        present)` when the caller has it.
         """
+        undistorted, per_joint = self.pair_points(peaks, present) if pairs is None else pairs
         if not self.config.multiview_joints:
-            return [self.cluster(p) for p in self.triangulate(peaks, present)]
-        undistorted, per_joint = self.pair_points(peaks, present)
+            return [self.cluster(p) for p, _ in per_joint]
         joint_of_peak = peaks[:, 1].astype(int) if len(peaks) else np.zeros(0, int)
         projections = self.rig.projection_matrices
         merged = []

@@ -60,9 +60,10 @@ def propose_joints(obs, samples: torch.Tensor, tracks, config, initialiser, rig,
     min_pairs = min(cfg.proposal_min_pairs, present * (present - 1) // 2)
     peaks = frame_peaks(obs, obs.conf, cfg.peak_threshold, cfg.max_peaks_per_map)
     # Only the joint types some track wants: most frames need a few, or none.
-    peaks = peaks[np.isin(peaks[:, 1].astype(int), np.flatnonzero(wanted.any(0)))]
+    keep = np.isin(peaks[:, 1].astype(int), np.flatnonzero(wanted.any(0)))
+    peaks = peaks[keep]
     points = []
-    for triangulated in initialiser.triangulate(peaks, obs.present):
+    for triangulated, _ in initialiser.frame_pair_points(obs, keep)[1]:
         counted = np.hstack([triangulated[:, :3], np.ones((len(triangulated), 1))])
         clusters = initialiser.cluster(counted)      # weight column: pair count
         points.append(clusters[clusters[:, 3] >= min_pairs])
