@@ -12,11 +12,11 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.cluster.hierarchy import fcluster, linkage
 import torch
 
 from .cameras import CameraRig
 from .caps import strongest_rows
+from .clustering import flat_clusters
 from .limb_graph import could_hold_person
 from .generation import complete_with_template
 from .local_maxima import max_3x3, strongest_local_maxima  # noqa: F401 (max_3x3: API)
@@ -191,8 +191,8 @@ class PoseInitialiser:
         """
         if len(points) <= 1:
             return points
-        labels = fcluster(linkage(points[:, :3], method=self.config.cluster_linkage),
-                          self.config.cluster_distance, criterion='distance')
+        labels = flat_clusters(points[:, :3], self.config.cluster_linkage,
+                               self.config.cluster_distance)
         order = np.argsort(labels)
         labels = labels[order]
         pts = points[order]
