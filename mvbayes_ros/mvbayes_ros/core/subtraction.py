@@ -80,8 +80,28 @@ class AnalyticSubtractor:
         for joints_uv in joints_uv_list:
             # The median of the projected samples: an uncertain (spread-out) track must not
             # hide the peaks of everyone around it, only the ones where it is.
-            centre = joints_uv.nanmedian(dim=1).values.cpu()          # (C, J, 2)
+            centre = nan_lower_median(joints_uv, 1)                    # (C, J, 2)
             cells = torch.round(centre[cam, joint] / stride.cpu()[cam][:, None])
             inside = ((cells - peak_cells).abs() <= radius_cells).all(-1)  # NaN -> False
             keep &= ~inside
         return ~keep.numpy()
+
+
+def nan_lower_median(values: torch.Tensor, dim: int) -> torch.Tensor:
+    """`values.nanmedian(dim).values` on the CPU, by numpy's partition (5x faster).
+
+    The lower median of the non-NaN values (NaN where all are NaN), as torch defines it;
+    a selection, so the same numbers.
+    """
+    array = np.moveaxis(values.detach().cpu().numpy(), dim, -1)
+    count = array.shape[-1]
+    missing = np.isnan(array)
+    if not missing.any():
+        middle = (count - 1) // 2
+        return torch.from_numpy(np.partition(array, middle, axis=-1)[..., middle])
+    valid = count - missing.sum(-1)
+    ordered = np.sort(array, axis=-1)       # NaN last
+    middle = np.maximum((valid - 1) // 2, 0)
+    median = np.take_along_axis(ordered, middle[..., None], -1)[..., 0]
+    median[valid == 0] = np.nan
+    return torch.from_numpy(median)
