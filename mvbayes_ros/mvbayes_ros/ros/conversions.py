@@ -18,6 +18,7 @@ from ..core.body_summary import headings, root_positions, track_confidences
 from ..core.field_checks import field_geometry_problem
 from ..core.fields import decode_uint8, encode_uint8, PartFields
 from ..core.skeleton import JOINT_NAMES, LIMB_NAMES, NUM_JOINTS
+from .field_decoding import decode_uint8_fields
 
 _TOKEN = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
 # Largest field plane we accept (cells); guards against absurd height/width fields before the
@@ -147,6 +148,8 @@ def part_fields_from_msg(msg, image_size=None) -> PartFields:
             'bad_names', f'joints {missing} missing from joint_names {joint_names}')
     limb_sources = _limb_sources(limb_names)
     cells = height * width
+    if msg.encoding == PartFieldsMsg.ENCODING_UINT8:
+        return _uint8_fields(msg, joint_names, limb_names, limb_sources, height, width, stride)
     conf = _decode(msg.confidence, msg.encoding, len(joint_names) * cells, 'confidence maps',
                    signed=False).reshape(len(joint_names), height, width)
     pafs = _decode(msg.pafs, msg.encoding, len(limb_names) * 2 * cells, 'PAFs',
@@ -165,6 +168,25 @@ def part_fields_from_msg(msg, image_size=None) -> PartFields:
     except ValueError as err:
         raise InvalidMessage('malformed', str(err)) from err
     return fields
+
+
+def _uint8_fields(msg, joint_names, limb_names, limb_sources, height, width,
+                  stride) -> PartFields:
+    """The uint8 branch of `part_fields_from_msg`: one table lookup per array.
+
+    Every byte decodes to a finite value inside CONFIDENCE_RANGE and PAF_RANGE, so only
+    the sizes are checked (`field_decoding`).
+    """
+    cells = height * width
+    for payload, count, what in ((msg.confidence, len(joint_names) * cells, 'confidence maps'),
+                                 (msg.pafs, len(limb_names) * 2 * cells, 'PAFs')):
+        if len(memoryview(payload).cast('B')) != count:
+            raise InvalidMessage(
+                'wrong_size', f'{what}: expected {count} bytes (uint8), got {len(payload)}')
+    conf, paf = decode_uint8_fields(msg.confidence, msg.pafs,
+                                    [joint_names.index(j) for j in JOINT_NAMES], limb_sources,
+                                    height, width)
+    return PartFields(conf, paf, stride)
 
 
 def part_fields_to_msg(fields: PartFields, image_size, header=None,
