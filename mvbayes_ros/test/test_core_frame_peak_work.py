@@ -38,7 +38,7 @@ def _frame_peaks(rig, people=3, strays=25, seed=0):
 
 
 def _per_pair_reference(peaks, present, rig, config):
-    """The per-pair loop the shared matches replace: per joint (M, 4) points, in its order."""
+    """Return the per-pair loop's per-joint (M, 4) points, in its order (the old code)."""
     cams = peaks[:, 0].astype(int)
     undistorted = peaks[:, 2:4].copy()
     per_joint = [[] for _ in range(NUM_JOINTS)]

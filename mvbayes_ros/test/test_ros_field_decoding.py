@@ -17,7 +17,7 @@ IMAGE_SIZE = (72, 44)
 
 
 def _uint8_message(seed):
-    """A uint8 message in another joint order, one limb reversed, one extra joint."""
+    """Build a uint8 message in another joint order, one limb reversed, one extra joint."""
     rng = np.random.default_rng(seed)
     joint_names = list(JOINT_NAMES[::-1]) + ['left_ear']
     first, second = LIMB_NAMES[2].split('-')

@@ -65,18 +65,22 @@ def find_candidates(obs, conf, removed, config: TrackerConfig, initialiser, subt
     `removed`: the samples (N, J, 3) of each person a peak-level subtractor takes out of the
     peaks first (empty: `conf` is already subtracted, or nobody is tracked).
     """
-    peak_filter = peak_mask = None
+    peak_filter = None
+    peak_mask = None
     if removed:
         uvs = [obs.project(samples)[0] for samples in removed]
         if hasattr(subtractor, 'explained_peaks'):
             # A mask lets the initialiser reuse the frame's pair matches (pair_matches).
-            def peak_mask(peaks):
-                return ~subtractor.explained_peaks(peaks, uvs, obs.stride)
+            peak_mask = functools.partial(_unexplained, subtractor, uvs, obs.stride)
         else:
             peak_filter = functools.partial(subtractor.suppress_peaks, joints_uv_list=uvs,
                                             stride=obs.stride)
     return [c for c in initialiser.candidates(obs, conf, peak_filter, peak_mask)
             if c.score >= config.trigger_threshold]
+
+
+def _unexplained(subtractor, uvs, stride, peaks):
+    return ~subtractor.explained_peaks(peaks, uvs, stride)
 
 
 def reseeds(candidate, track: Track, config: TrackerConfig) -> bool:

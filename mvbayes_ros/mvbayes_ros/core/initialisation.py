@@ -17,8 +17,8 @@ import torch
 from .cameras import CameraRig
 from .caps import strongest_rows
 from .clustering import flat_clusters
-from .limb_graph import could_hold_person
 from .generation import complete_with_template
+from .limb_graph import could_hold_person
 from .local_maxima import max_3x3, strongest_local_maxima  # noqa: F401 (max_3x3: API)
 from .multiview_joints import consolidate_joint
 from .observation import FrameObservation

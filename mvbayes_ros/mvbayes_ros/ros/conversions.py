@@ -14,11 +14,11 @@ from mvbayes_msgs.msg import PartFields as PartFieldsMsg
 from mvbayes_msgs.msg import TrackedSkeleton, TrackedSkeletonArray
 import numpy as np
 
+from .field_decoding import decode_uint8_fields
 from ..core.body_summary import headings, root_positions, track_confidences
 from ..core.field_checks import field_geometry_problem
 from ..core.fields import decode_uint8, encode_uint8, PartFields
 from ..core.skeleton import JOINT_NAMES, LIMB_NAMES, NUM_JOINTS
-from .field_decoding import decode_uint8_fields
 
 _TOKEN = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
 # Largest field plane we accept (cells); guards against absurd height/width fields before the
@@ -172,7 +172,7 @@ def part_fields_from_msg(msg, image_size=None) -> PartFields:
 
 def _uint8_fields(msg, joint_names, limb_names, limb_sources, height, width,
                   stride) -> PartFields:
-    """The uint8 branch of `part_fields_from_msg`: one table lookup per array.
+    """Decode a uint8 message (`part_fields_from_msg`), two passes per array.
 
     Every byte decodes to a finite value inside CONFIDENCE_RANGE and PAF_RANGE, so only
     the sizes are checked (`field_decoding`).

@@ -15,7 +15,7 @@ import numpy as np
 
 
 def _bytes(payload) -> np.ndarray:
-    """A read-only uint8 view of a message's byte sequence (no copy)."""
+    """Return a read-only uint8 view of a message's byte sequence (no copy)."""
     return np.frombuffer(memoryview(payload).cast('B'), dtype=np.uint8)
 
 
