@@ -32,6 +32,7 @@ class LimbLengthPrior:
         bounds = np.array(LIMB_LENGTH_RANGE, np.float32)
         self.low = torch.as_tensor(bounds[:, 0], device=self.device)[:, None, None]
         self.high = torch.as_tensor(bounds[:, 1], device=self.device)[:, None, None]
+        self.joint_terms = torch.as_tensor(limb_end_terms(), device=self.device)
 
     def log_prior(self, samples: torch.Tensor, offsets: torch.Tensor,
                   bounds: torch.Tensor = None) -> torch.Tensor:
@@ -54,13 +55,42 @@ class LimbLengthPrior:
         low, high = (self.low, self.high) if bounds is None else \
             (bounds[:, 0, None, None], bounds[:, 1, None, None])
         # The excess beyond [low, high] with its sign flipped (squared next): one clamp and
-        # one subtraction instead of two of each.
-        excess = torch.clamp(length, low, high).sub_(length)
+        # one subtraction instead of two of each; maximum/minimum is the clamp, 4x faster
+        # than clamp with tensor bounds on the CPU.
+        excess = torch.minimum(torch.maximum(length, low), high).sub_(length)
         penalty = excess.div_(self.tolerance).square_().mul_(-0.5)
-        out = torch.zeros((NUM_JOINTS, samples.shape[0], m), device=samples.device)
-        out.index_add_(0, a, penalty[..., :m])
-        out.index_add_(0, b, penalty[..., m:])
-        return out.permute(1, 0, 2)                                          # (S, J, M)
+        return self._per_joint(penalty, m)
+
+    def _per_joint(self, penalty: torch.Tensor, m: int) -> torch.Tensor:
+        """Sum the limb ends' penalties (L, S, 2M) onto their joints -> (S, J, M).
+
+        Each joint adds its limbs' terms in a fixed order (the `a` ends in limb order, then
+        the `b` ends), by a few row gathers and adds over a zero-padded (S, 2L + 1, M) copy,
+        instead of an index_add_ (a scatter on the CPU, several times slower).
+        """
+        num_limbs, s = penalty.shape[0], penalty.shape[1]
+        rows = torch.zeros((s, 2 * num_limbs + 1, m), device=penalty.device)
+        # Row 2l: limb l's `a` end, row 2l + 1: its `b` end, the last row: zero padding.
+        rows[:, :2 * num_limbs].view(s, num_limbs, 2, m).copy_(
+            penalty.view(num_limbs, s, 2, m).transpose(0, 1))
+        terms = self.joint_terms
+        out = rows.index_select(1, terms[:, 0])
+        for k in range(1, terms.shape[1]):
+            out += rows.index_select(1, terms[:, k])
+        return out                                                           # (S, J, M)
+
+
+def limb_end_terms() -> np.ndarray:
+    """(J, D) rows of LimbLengthPrior's (S, 2L + 1, M) penalty copy that add onto each joint.
+
+    Row 2l is limb l's first end, 2l + 1 its second, 2L zero (padding). A joint lists the
+    limbs it starts in limb order, then those it ends: the order in which the terms add.
+    """
+    terms = [[2 * l for l, (a, _) in enumerate(LIMBS) if a == joint] +
+             [2 * l + 1 for l, (_, b) in enumerate(LIMBS) if b == joint]
+             for joint in range(NUM_JOINTS)]
+    width = max(len(t) for t in terms)
+    return np.array([t + [2 * len(LIMBS)] * (width - len(t)) for t in terms], np.int64)
 
 
 class OwnLimbLengths:

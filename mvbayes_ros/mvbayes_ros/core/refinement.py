@@ -165,7 +165,8 @@ class PairLookup:
         self.slots, used = slots_per_camera(pairs, c)            # (C, L) each
         self.to_grid = obs.grid_projection()                      # (C, 3, 4)
         step = torch.matmul(offsets.reshape(1, m * j, 3), self.to_grid[:, :, :3].transpose(1, 2))
-        self.step = step.reshape(c, m, j, 3).permute(3, 0, 2, 1)[:, :, :, None]  # (3, C, J, 1, M)
+        # (3, C, J, 1, M), contiguous: the per-call additions then run on unit strides.
+        self.step = step.reshape(c, m, j, 3).permute(3, 0, 2, 1)[:, :, :, None].contiguous()
         # Row of the grid_sample output, (camera * J + joint) * L + slot, that holds each
         # sample's joint in its pair's first and second camera.
         longest = self.slots.shape[1]
@@ -191,12 +192,13 @@ class PairLookup:
         base = torch.matmul(samples.reshape(1, s * j, 3), to_grid[:, :, :3].transpose(1, 2))
         base = (base + to_grid[:, None, :, 3]).reshape(c, s, j, 3)
         base = torch.gather(base, 1, slots[:, :, None, None].expand(-1, -1, j, 3))
-        base = base.permute(3, 0, 2, 1)[..., None]              # (3, C, J, L, 1)
-        inv_z = torch.reciprocal(base[2] + step[2])             # (C, J, L, M)
-        # x and y written straight into grid_sample's interleaved layout (no stack).
+        base = base.permute(3, 0, 2, 1).contiguous()[..., None]  # (3, C, J, L, 1)
+        inv_z = torch.add(base[2], step[2]).reciprocal_()       # (C, J, L, M)
+        # x and y summed on unit strides, then scaled straight into grid_sample's
+        # interleaved layout (no stack): a third cheaper than adding into the layout.
         grid = torch.empty((c, j, longest, m, 2), device=samples.device)
-        torch.add(base[0], step[0], out=grid[..., 0]).mul_(inv_z)
-        torch.add(base[1], step[1], out=grid[..., 1]).mul_(inv_z)
+        torch.mul(torch.add(base[0], step[0]), inv_z, out=grid[..., 0])
+        torch.mul(torch.add(base[1], step[1]), inv_z, out=grid[..., 1])
         values = torch.nn.functional.grid_sample(
             obs.log_conf().reshape(c * j, 1, obs.height, obs.width),
             grid.reshape(c * j, 1, longest * m, 2), mode='bilinear', padding_mode='border',
