@@ -165,7 +165,7 @@ class FrameObservation:
         to_grid = self.grid_projection()
         homog = torch.matmul(points.reshape(1, n * j, 3), to_grid[:, :, :3].transpose(1, 2))
         homog = (homog + to_grid[:, None, :, 3]).reshape(self.num_cameras, n, j, 3)
-        homog = homog.permute(3, 0, 2, 1)                           # (3, C, J, N)
+        homog = homog.permute(3, 0, 2, 1).contiguous()              # (3, C, J, N)
         inv_z = torch.reciprocal(homog[2])
         behind = homog[2] <= 1e-6
         outside = torch.full((), _OUTSIDE, device=self.device)
@@ -196,8 +196,8 @@ class FrameObservation:
         # Points along each limb, (C, L, N, U), written straight into grid_sample's
         # interleaved (x, y) layout (no stack).
         grid = torch.empty((c, l, n, u, 2), device=self.device)
-        torch.mul(dx[..., None], self._u, out=grid[..., 0]).add_(ax[..., None])
-        torch.mul(dy[..., None], self._u, out=grid[..., 1]).add_(ay[..., None])
+        torch.add(ax[..., None], dx[..., None] * self._u, out=grid[..., 0])
+        torch.add(ay[..., None], dy[..., None] * self._u, out=grid[..., 1])
         grid = grid.reshape(c * l, 1, n * u, 2)
         field = F.grid_sample(self.paf.reshape(c * l, 2, self.height, self.width), grid,
                               mode='bilinear', padding_mode='zeros', align_corners=True)
@@ -207,10 +207,10 @@ class FrameObservation:
         py = dy / self._pixel_scale[:, 1, None, None]
         length = torch.sqrt(px * px + py * py)
         inv_length = torch.reciprocal(length.clamp(min=1e-6))
-        dots = field[:, :, 0] * (px * inv_length)[..., None] + \
-            field[:, :, 1] * (py * inv_length)[..., None]
+        dots = (field[:, :, 0] * (px * inv_length)[..., None]).add_(
+            field[:, :, 1] * (py * inv_length)[..., None])
         # A limb projected to under a pixel has no defined direction: no PAF support.
-        integral = dots.clamp(min=0).mean(-1) * (length > 1.0)
+        integral = dots.clamp_(min=0).mean(-1) * (length > 1.0)
         phi = (integral * conf[:, self.limb_from] * conf[:, self.limb_to]).transpose(1, 2)
         return (phi, conf.transpose(1, 2)) if with_confidence else phi
 
