@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: MIT
 """The refinement priors: limb lengths in range, and people's joints kept apart."""
 from mvbayes_ros.core.body_prior import exclusion_log_prior, LimbLengthPrior, OwnLimbLengths
-from mvbayes_ros.core.skeleton import JOINT_INDEX, LIMB_LENGTH_RANGE, LIMB_NAMES, NUM_JOINTS
+from mvbayes_ros.core.skeleton import (JOINT_INDEX, LIMB_LENGTH_RANGE, LIMB_NAMES, LIMBS,
+                                       NUM_JOINTS)
 import numpy as np
 import pytest
 import torch
@@ -35,6 +36,31 @@ def test_moves_within_the_range_cost_nothing_and_stretching_costs():
     assert log_prior[0, WRIST, 2] == pytest.approx(-0.5 * (0.30 / 0.02) ** 2, rel=0.02)
     # The other joints did not move: no cost for them.
     assert torch.all(log_prior[0, :WRIST] == 0.0)
+
+
+def _limb_by_limb_prior(samples, offsets, tolerance):
+    """The limb prior written out limb by limb and end by end, summed as index_add_ would."""
+    out = torch.zeros((samples.shape[0], NUM_JOINTS, offsets.shape[0]))
+    low, high = torch.tensor(LIMB_LENGTH_RANGE, dtype=torch.float32).T
+    for end in (0, 1):
+        for limb, (a, b) in enumerate(LIMBS):
+            moved, other = (a, b) if end == 0 else (b, a)
+            candidate = samples[:, None, moved] + offsets[None, :, moved]      # (S, M, 3)
+            length = (candidate - samples[:, None, other]).norm(dim=-1)
+            excess = torch.clamp(length, low[limb], high[limb]) - length
+            out[:, moved] += -0.5 * (excess / tolerance) ** 2
+    return out
+
+
+def test_every_limb_end_adds_onto_its_own_joint():
+    generator = torch.Generator().manual_seed(3)
+    samples = torch.as_tensor(POSE)[None] + 0.3 * torch.randn((40, NUM_JOINTS, 3),
+                                                              generator=generator)
+    offsets = 0.1 * torch.randn((9, NUM_JOINTS, 3), generator=generator)
+    log_prior = LimbLengthPrior(0.02).log_prior(samples, offsets)
+    expected = _limb_by_limb_prior(samples, offsets, 0.02)
+    assert (expected < 0).any(dim=(0, 2)).all()          # every joint has stretched limbs
+    torch.testing.assert_close(log_prior, expected, rtol=1e-4, atol=1e-3)
 
 
 def test_a_stretched_limb_prefers_the_move_back():
