@@ -39,7 +39,7 @@ def test_moves_within_the_range_cost_nothing_and_stretching_costs():
 
 
 def _limb_by_limb_prior(samples, offsets, tolerance):
-    """The limb prior written out limb by limb and end by end, summed as index_add_ would."""
+    """Write the limb prior out limb by limb and end by end, summed as index_add_ would."""
     out = torch.zeros((samples.shape[0], NUM_JOINTS, offsets.shape[0]))
     low, high = torch.tensor(LIMB_LENGTH_RANGE, dtype=torch.float32).T
     for end in (0, 1):

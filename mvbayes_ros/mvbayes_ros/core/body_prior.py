@@ -86,8 +86,8 @@ def limb_end_terms() -> np.ndarray:
     Row 2l is limb l's first end, 2l + 1 its second, 2L zero (padding). A joint lists the
     limbs it starts in limb order, then those it ends: the order in which the terms add.
     """
-    terms = [[2 * l for l, (a, _) in enumerate(LIMBS) if a == joint] +
-             [2 * l + 1 for l, (_, b) in enumerate(LIMBS) if b == joint]
+    terms = [[2 * limb for limb, (a, _) in enumerate(LIMBS) if a == joint] +
+             [2 * limb + 1 for limb, (_, b) in enumerate(LIMBS) if b == joint]
              for joint in range(NUM_JOINTS)]
     width = max(len(t) for t in terms)
     return np.array([t + [2 * len(LIMBS)] * (width - len(t)) for t in terms], np.int64)

@@ -277,10 +277,15 @@ class FrameObservation:
         return self.rig.project(points)
 
 
+LOOKUP_CHUNK_TRACKS = 2   # tracks' samples per chunked() call (see there)
+
+
 def chunked(function, samples: torch.Tensor, size: int, dim: int) -> torch.Tensor:
     """Apply function to consecutive chunks of `size` samples and concatenate along dim.
 
-    One person's samples at a time keep the intermediate tensors of the lookups in the CPU
-    caches; the whole batch at once was measured 2-3x slower per sample at 4 people.
+    A few people's samples at a time keep the intermediate tensors of the lookups in the CPU
+    caches; the whole batch at once was measured 2-3x slower per sample at 4 people. Callers
+    pass `LOOKUP_CHUNK_TRACKS` tracks' samples: two at a time was 8 % cheaper per sample
+    than one (Shelf frame, 600 samples, one thread), and 8 of them 20 % dearer.
     """
     return torch.cat([function(samples[k:k + size]) for k in range(0, len(samples), size)], dim)

@@ -8,7 +8,7 @@ row, so the whole frame resamples in one call.
 import torch
 
 from .coverage import shares
-from .observation import chunked, FrameObservation
+from .observation import chunked, FrameObservation, LOOKUP_CHUNK_TRACKS
 
 
 def split_evenly(total: int, parts: int) -> torch.Tensor:
@@ -74,7 +74,7 @@ def resample_per_pair(obs: FrameObservation, samples: torch.Tensor, state, num_t
     group_of_sample = group_of_sample.to(obs.device)
     if not resampling:
         return samples, state, group_of_sample
-    phi = chunked(obs.points_limb_scores, samples, n, 1)        # (C, T*N, L)
+    phi = chunked(obs.points_limb_scores, samples, LOOKUP_CHUNK_TRACKS * n, 1)  # (C, T*N, L)
     log_w = obs.group_log_scores(phi).reshape(groups, t, n)     # (G, T, N)
     log_w = log_w.permute(1, 0, 2).reshape(t * groups, n)
     index = stochastic_universal_sampling(log_w, counts, generator)

@@ -15,7 +15,7 @@ from typing import List
 import numpy as np
 import torch
 
-from .observation import chunked, FrameObservation
+from .observation import chunked, FrameObservation, LOOKUP_CHUNK_TRACKS
 from .skeleton import NUM_JOINTS
 from .track import TORSO, Track
 from .tracker_config import TrackerConfig
@@ -53,11 +53,12 @@ def estimate_tracks(obs: FrameObservation, tracks: List[Track], config: TrackerC
     if config.estimate_weights == 'pose':
         def pose_scores(chunk):
             return obs.all_camera_log_scores(obs.points_limb_scores(chunk))
-        log_w = chunked(pose_scores, flat, n, 0).reshape(t, n, 1)
+        log_w = chunked(pose_scores, flat, LOOKUP_CHUNK_TRACKS * n, 0).reshape(t, n, 1)
     else:
         # Per joint: product over the present cameras of (confidence + eps), so one bad
         # limb of a sample does not discount its good joints.
-        joint_conf = chunked(obs.points_joint_confidence, flat, n, 1)  # (C, T*N, J)
+        joint_conf = chunked(obs.points_joint_confidence, flat,
+                             LOOKUP_CHUNK_TRACKS * n, 1)          # (C, T*N, J)
         log_w = (torch.log(joint_conf + config.eps) * obs.present_t[:, None, None])
         log_w = log_w.sum(0).reshape(t, n, NUM_JOINTS)
     weights = torch.softmax(log_w, dim=1).expand(t, n, NUM_JOINTS)   # (T, N, J)
