@@ -31,6 +31,7 @@ from .coverage import covering_groups
 from .field_checks import reject_implausible
 from .fields import FrameFields
 from .initialisation import PoseInitialiser
+from .limb_proposals import propose_limbs
 from .observation import FrameObservation, TorchRig
 from .one_view import floor_depth
 from .proposals import propose_joints
@@ -152,6 +153,11 @@ class Tracker:
                                      self.rig, self.rng, bounds)
             if timer:
                 timer.lap('propose')
+        if cfg.limb_proposal_fraction > 0:
+            samples = propose_limbs(obs, samples, self.tracks, cfg, self.initialiser, self.rng,
+                                    bounds)
+            if timer:
+                timer.lap('propose_limbs')
         if cfg.floor_depth_gain > 0:
             samples = floor_depth(obs, samples, self.tracks, cfg, self.rig)
         return samples

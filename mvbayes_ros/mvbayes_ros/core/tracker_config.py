@@ -93,6 +93,18 @@ class TrackerConfig:
     """A joint that gets no triangulated proposal takes the nearest point on the line of
     sight of a same-joint peak in any view whose ray passes closer than this (m) (0: off):
     in a one-view spell the body otherwise drifts off the one view's peaks."""
+    limb_proposal_fraction: float = 0.0
+    """Fraction of every track's samples whose weakly supported joints (their limb's PAF in
+    its second-best view under limb_proposal_paf) move, with their descendants, to a point
+    triangulated from two views that the limb's PAF from the track's own parent joint leads to
+    (core.limb_proposals; 0: off). Detection proposals need three views; an arm two views see
+    otherwise follows one view along its line of sight."""
+    limb_proposal_paf: float = 0.5
+    """PAF support (line integral in the limb's second-best view) below which a track's limb is
+    weak, and which a limb proposal's limb must reach."""
+    limb_proposal_margin: float = 0.2
+    """A limb proposal's limb must have this much more support (second-best view) than the
+    track's current limb."""
     floor_depth_gain: float = 0.3
     """Where no two views see a track's torso, move the whole track this fraction of the way
     along the line of sight of its lower ankle to where that ray meets the track's own floor
@@ -237,8 +249,11 @@ class TrackerConfig:
             raise ValueError('TrackerConfig.min_ray_descent must be in [0, 1)')
         if not 0.0 <= self.coverage_min_fraction <= 1.0:
             raise ValueError('TrackerConfig.coverage_min_fraction must be in [0, 1]')
-        if not 0.0 <= self.proposal_fraction <= 1.0:
-            raise ValueError('TrackerConfig.proposal_fraction must be in [0, 1]')
+        for name in ('proposal_fraction', 'limb_proposal_fraction', 'limb_proposal_paf'):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f'TrackerConfig.{name} must be in [0, 1]')
+        if self.limb_proposal_margin < 0:
+            raise ValueError('TrackerConfig.limb_proposal_margin must be >= 0')
         if self.cluster_linkage not in ('ward', 'average', 'complete', 'single', 'centroid'):
             raise ValueError(f'TrackerConfig.cluster_linkage: unknown {self.cluster_linkage!r}')
         if self.estimate_weights not in ('joint', 'pose'):
