@@ -72,7 +72,7 @@ def propose_limbs(obs, samples: torch.Tensor, tracks, config, initialiser,
         return samples
     if limb_bounds is None:
         limb_bounds = np.broadcast_to(np.array(LIMB_LENGTH_RANGE), (t, len(LIMBS), 2))
-    bounds = torch.as_tensor(np.ascontiguousarray(limb_bounds), dtype=samples.dtype,
+    bounds = torch.as_tensor(np.array(limb_bounds, np.float32), dtype=samples.dtype,
                              device=samples.device)
     by_track = samples.reshape(t, n, NUM_JOINTS, 3)
     centres = by_track.mean(1)                                       # (T, J, 3)
