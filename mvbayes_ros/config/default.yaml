@@ -83,8 +83,8 @@
       proposal_min_pairs: 2
       ray_proposal_radius: 0.3
       limb_proposal_fraction: 0.0
-      limb_proposal_paf: 0.5
-      limb_proposal_margin: 0.2
+      limb_proposal_paf: 0.3
+      limb_proposal_margin: 0.15
       claim_radius: 0.1
       floor_depth_gain: 0.3
       floor_frames: 5

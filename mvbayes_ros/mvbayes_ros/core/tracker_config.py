@@ -99,10 +99,10 @@ class TrackerConfig:
     triangulated from two views that the limb's PAF from the track's own parent joint leads to
     (core.limb_proposals; 0: off). Detection proposals need three views; an arm two views see
     otherwise follows one view along its line of sight."""
-    limb_proposal_paf: float = 0.5
+    limb_proposal_paf: float = 0.3
     """PAF support (line integral in the limb's second-best view) below which a track's limb is
     weak, and which a limb proposal's limb must reach."""
-    limb_proposal_margin: float = 0.2
+    limb_proposal_margin: float = 0.15
     """A limb proposal's limb must have this much more support (second-best view) than the
     track's current limb."""
     floor_depth_gain: float = 0.3
