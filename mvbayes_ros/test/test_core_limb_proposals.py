@@ -6,8 +6,8 @@ from mvbayes_ros.core.limb_proposals import propose_limbs, TREE_ORDER
 from mvbayes_ros.core.observation import FrameObservation
 from mvbayes_ros.core.proposals import PARENT
 from mvbayes_ros.core.skeleton import JOINT_INDEX, NUM_JOINTS
-from mvbayes_ros.core.tracker import TrackerConfig
 from mvbayes_ros.core.track import Track
+from mvbayes_ros.core.tracker import TrackerConfig
 from mvbayes_ros.data.synthetic import make_ring_rig, SceneConfig, SyntheticScene
 import numpy as np
 import pytest
