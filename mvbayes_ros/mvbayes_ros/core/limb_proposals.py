@@ -78,11 +78,12 @@ def propose_limbs(obs, samples: torch.Tensor, tracks, config, initialiser,
     centres = by_track.mean(1)                                       # (T, J, 3)
     # Which joints hang on a weak limb now: only their types (and their descendants') need
     # points, and most frames need none.
+    uv, _ = obs.project(centres)                                     # (C, T, J, 2)
+    limbs = [PARENT_LIMB[child] for child in TREE_ORDER]
+    integral = torch.nan_to_num(obs.paf_integral(uv[:, :, [PARENT[c] for c in TREE_ORDER]],
+                                                 uv[:, :, TREE_ORDER], limbs=limbs), nan=0.0)
     weak = torch.zeros((t, NUM_JOINTS), dtype=torch.bool, device=samples.device)
-    for child in TREE_ORDER:
-        second, _ = limb_support(obs, centres[:, PARENT[child]], centres[:, child, None],
-                                 PARENT_LIMB[child])
-        weak[:, child] = second[:, 0] < cfg.limb_proposal_paf
+    weak[:, TREE_ORDER] = obs.best_two_views(integral)[-1] < cfg.limb_proposal_paf
     if not bool(weak.any()):
         return samples
     searched = weak.any(0).cpu().numpy()
@@ -97,7 +98,8 @@ def propose_limbs(obs, samples: torch.Tensor, tracks, config, initialiser,
         parent, limb = PARENT[child], PARENT_LIMB[child]
         shift[:, child] = shift[:, parent]                           # the chain follows
         moved[:, child] = moved[:, parent]
-        if not searched[child] or len(points[child]) == 0:
+        eligible = weak[:, child] | moved[:, parent]
+        if not searched[child] or len(points[child]) == 0 or not bool(eligible.any()):
             continue
         anchors = centres[:, parent] + shift[:, parent]              # (T, 3)
         own = centres[:, child] + shift[:, parent]
@@ -112,7 +114,7 @@ def propose_limbs(obs, samples: torch.Tensor, tracks, config, initialiser,
         # Each point belongs to the track whose limb to it ranks best; a track whose limb is
         # strong (and whose parent stayed) competes for ownership but takes nothing.
         cost = torch.where(supported, -rank[:, 1:], torch.full_like(length, np.inf))
-        allowed = better & (weak[:, child] | moved[:, parent])[:, None]
+        allowed = better & eligible[:, None]
         best, ok = _best_owned(cost, allowed)
         if not bool(ok.any()):
             continue
