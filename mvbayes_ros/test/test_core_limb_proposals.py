@@ -2,10 +2,11 @@
 # SPDX-License-Identifier: MIT
 """Limb proposals: a joint two views see comes back to where its own limb's PAF leads."""
 from mvbayes_ros.core.build import build_tracker
+from mvbayes_ros.core.fields import FrameFields
 from mvbayes_ros.core.limb_proposals import propose_limbs, TREE_ORDER
 from mvbayes_ros.core.observation import FrameObservation
 from mvbayes_ros.core.proposals import PARENT
-from mvbayes_ros.core.skeleton import JOINT_INDEX, NUM_JOINTS
+from mvbayes_ros.core.skeleton import JOINT_INDEX, LIMBS, NUM_JOINTS
 from mvbayes_ros.core.track import Track
 from mvbayes_ros.core.tracker import TrackerConfig
 from mvbayes_ros.data.synthetic import make_ring_rig, SceneConfig, SyntheticScene
@@ -69,6 +70,31 @@ def test_a_swung_arm_two_views_see_moves_back_in_the_chosen_samples():
     error = (out[rows][:, ARM] - truth[ARM]).norm(dim=-1)
     assert float(error.mean()) < 0.08, error.mean(0)
     assert float((samples[:, ARM] - truth[ARM]).norm(dim=-1).min()) > 0.2   # it was far off
+
+
+def test_a_point_its_limb_barely_supports_is_not_taken():
+    # The forearm's PAF is faint in the two views that see the arm (a quarter of its
+    # strength): the wrist's two-view point is not linked to the elbow, so the wrist does not
+    # jump to it; it only follows the elbow, which its upper arm's PAF brings back.
+    rig, scene = _arm_seen_by_two_views()
+    frame = scene.frame(0)
+    paf = frame.fields.paf.copy()
+    paf[:, LIMBS.index((ELBOW, WRIST))] *= 0.25
+    fields = FrameFields(frame.fields.conf, paf, frame.fields.stride, frame.fields.present)
+    tracker = build_tracker(rig, {**FAST, 'limb_proposal_fraction': ON})
+    cfg = tracker.config
+    obs = FrameObservation(fields, tracker.torch_rig, tracker.device, cfg.paf_samples, cfg.eps)
+    truth = torch.as_tensor(frame.joints[0], dtype=torch.float32)
+    samples = _swing_arm(truth[None].repeat(100, 1, 1).clone())
+    out = propose_limbs(obs, samples, [Track.start(0, samples.clone(), None, cfg)], cfg,
+                        tracker.initialiser, tracker.rng)
+    rows = (out - samples).norm(dim=-1).amax(1) > 1e-6
+    assert rows.any()
+    elbow_error = (out[rows][:, ELBOW] - truth[ELBOW]).norm(dim=-1).mean()
+    forearm = out[rows][:, WRIST] - out[rows][:, ELBOW]
+    swung_forearm = samples[rows][:, WRIST] - samples[rows][:, ELBOW]
+    assert float(elbow_error) < 0.08
+    assert float((forearm - swung_forearm).norm(dim=-1).mean()) < 0.08   # moved as a chain
 
 
 def test_a_well_supported_neighbour_keeps_its_joints():
