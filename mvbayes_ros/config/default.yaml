@@ -85,6 +85,7 @@
       limb_proposal_fraction: 0.0
       limb_proposal_paf: 0.3
       limb_proposal_margin: 0.15
+      limb_proposal_unseen_only: false
       claim_radius: 0.1
       floor_depth_gain: 0.3
       floor_frames: 5

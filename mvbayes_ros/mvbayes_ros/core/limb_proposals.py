@@ -33,6 +33,7 @@ import torch
 
 from .initialisation import frame_peaks
 from .proposals import insert_proposals, PARENT, PARENT_LIMB
+from .scoring import seen_twice
 from .skeleton import LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
 
 # Children in an order in which every parent comes before its children (LIMBS' own order).
@@ -84,6 +85,8 @@ def propose_limbs(obs, samples: torch.Tensor, tracks, config, initialiser,
                                                  uv[:, :, TREE_ORDER], limbs=limbs), nan=0.0)
     weak = torch.zeros((t, NUM_JOINTS), dtype=torch.bool, device=samples.device)
     weak[:, TREE_ORDER] = obs.best_two_views(integral)[-1] < cfg.limb_proposal_paf
+    if cfg.limb_proposal_unseen_only:
+        weak &= ~seen_twice(obs, centres, cfg.seen_confidence)
     if not bool(weak.any()):
         return samples
     searched = weak.any(0).cpu().numpy()

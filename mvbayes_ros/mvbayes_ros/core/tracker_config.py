@@ -105,6 +105,9 @@ class TrackerConfig:
     limb_proposal_margin: float = 0.15
     """A limb proposal's limb must have this much more support (second-best view) than the
     track's current limb."""
+    limb_proposal_unseen_only: bool = False
+    """Limb proposals only for joints that two views do not see (seen_confidence at the
+    joint), as the detection proposals (off: every joint on a weak limb)."""
     floor_depth_gain: float = 0.3
     """Where no two views see a track's torso, move the whole track this fraction of the way
     along the line of sight of its lower ankle to where that ray meets the track's own floor
