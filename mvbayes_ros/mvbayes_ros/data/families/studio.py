@@ -24,13 +24,18 @@ def make_scene(seed: int, detection_model: str = 'shelf_measured',
 
 def make_studio_scene(num_people: int = 6, num_cameras: int = 4, num_frames: int = 300,
                       seed: int = 0, half_side: float = 1.3, hide_events: int = 2,
-                      hide_frames: int = 15, detection_model: str = 'synthetic') -> SyntheticScene:
+                      hide_frames: int = 15, detection_model: str = 'synthetic',
+                      min_presence: int = 60, min_separation: float = 0.5,
+                      scene_type: type = SyntheticScene) -> SyntheticScene:
     """Build the crowded studio: small floor, people coming and going, occlusion and noise.
 
     Cameras are at head height (1.8 m), so people hide each other more than from above. On
     top of that, every person has `hide_events` spells of `hide_frames` frames in which all
     cameras but one lose them (as behind furniture): initialisation alone cannot triangulate
-    from a single view, tracking has to carry them through.
+    from a single view, tracking has to carry them through. Each person stays at least
+    `min_presence` frames (all of them if the scene is shorter); `min_separation` is the
+    layout's `SceneConfig.min_separation`, which `scene_type` (a `SyntheticScene` subclass)
+    may measure by another rule.
     """
     rig = make_ring_rig(num_cameras, radius=half_side + 3.0, height=1.8,
                         image_size=(1032, 776))
@@ -38,10 +43,10 @@ def make_studio_scene(num_people: int = 6, num_cameras: int = 4, num_frames: int
                         paf_range=(0.6, 1.0), occlusion=True, occlusion_scale=1.2)
     config = SceneConfig(num_people=num_people, num_frames=num_frames,
                          volume=((-half_side, half_side), (-half_side, half_side)),
-                         min_separation=0.5, enter_exit=True,
-                         min_presence=min(60, num_frames), noise=noise,
+                         min_separation=min_separation, enter_exit=True,
+                         min_presence=min(min_presence, num_frames), noise=noise,
                          detection_model=detection_model)
-    scene = SyntheticScene(rig, config, seed=seed)
+    scene = scene_type(rig, config, seed=seed)
     rng = np.random.default_rng([seed, 0x41DE])
     for person, (enter, leave) in enumerate(scene.presence):
         starts = []
