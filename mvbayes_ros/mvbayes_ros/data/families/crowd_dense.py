@@ -1,15 +1,18 @@
 # Copyright 2026 mvbayes_ros maintainers
 # SPDX-License-Identifier: MIT
-"""A dense crowd: about 12 of 16 people in view at once, four cameras, bodies that never overlap.
+"""A dense crowd: 16 people, 12-14 in view at once, four cameras, bodies that never overlap.
 
 The `crowd` family reaches only 7-11 people in view on average (each of its people stays at
 least 60 of the 150 frames). Here 16 people each stay at least `MIN_PRESENCE` frames, so that
 12-14 are in view on average while people still come and go among the others (which is what
 costs a tracker, not a still crowd). They are laid out by body clearance instead of the
-studio's hip distance: every person's body capsules (`synthetic.BODY_CAPSULES`) stay `MIN_CLEARANCE_M` clear of everyone else's while both are present, so arms
-swing past a neighbour but never through one. The floor is `FLOOR_PER_PERSON_M2` a person,
-seen from head height, so people hide each other often; each has one 15-frame spell in which
-one camera alone sees them.
+studio's hip distance: the layout aims at every person's body capsules
+(`synthetic.BODY_CAPSULES`) staying `MIN_CLEARANCE_M` clear of everyone else's while both are
+present, and keeps the best of its tries where none reaches that (`extra_metrics` reports the
+closest approach of each scene), so that arms swing past a neighbour, not through one. People
+mill about (`MILLING_ACTIONS`): walkers would cross the whole floor through everyone else. The
+floor is `FLOOR_PER_PERSON_M2` a person, seen from head height, so people hide each other
+often; each has one 15-frame spell in which one camera alone sees them.
 """
 import numpy as np
 
