@@ -22,9 +22,9 @@ rows). Each row runs on three benchmarks, with one torch thread:
 - family: the same on a family nothing was tuned on (`--family`, its CHECK_SEEDS).
 
 The shipped row runs with tracker seeds 0..`--seeds`-1, every other row with
-0..`--row-seeds`-1. A row's score minus the shipped score is set against the seed noise: the
-standard deviation of the shipped row's seeds (at least `MIN_NOISE`), scaled to the two
-means, times two. Per benchmark a mechanism 'pays' (switching it off loses more than that),
+0..`--row-seeds`-1. The shipped score minus a row's (what switching the mechanism off loses)
+is set against the seed noise: the standard deviation of the shipped row's seeds (at least
+`MIN_NOISE`), scaled to the difference of the two means, times two. Per benchmark a mechanism 'pays' (switching it off loses more than that),
 'costs' (switching it off gains more) or is 'neutral'; over the three its verdict is 'pays'
 (pays somewhere, costs nowhere), 'costs' (the reverse), 'mixed' or 'neutral'.
 
@@ -38,9 +38,9 @@ import argparse
 import json
 import pickle
 import shutil
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
 import numpy as np
@@ -79,7 +79,7 @@ DEFAULT_JSON = Path('docs/benchmarks/mechanism_budget.json')
 # -- benchmarks -------------------------------------------------------------------------------
 
 def _digest(frames) -> float:
-    """A number that changes with any change of the output poses (a run's fingerprint)."""
+    """Return a number that changes with any change of the output poses (a fingerprint)."""
     total = 0.0
     for ids, joints in frames:
         joints = np.asarray(joints, float)
@@ -102,7 +102,7 @@ class ShelfBenchmark:
         self._inputs = None
 
     def settings(self) -> dict:
-        """What a resumed run must share with the record."""
+        """Return what a resumed run must share with the record."""
         return {'frames': [self.dataset.frames[0], self.dataset.frames[-1]],
                 'head_map': self.head_map, 'base_params': self.base}
 
@@ -171,7 +171,7 @@ class FamilyBenchmark:
         self._scenes = {}
 
     def settings(self) -> dict:
-        """What a resumed run must share with the record."""
+        """Return what a resumed run must share with the record."""
         return {'family': self.family_name, 'check_seeds': self.scene_seeds,
                 'frames': self.frames, 'head_map': self.head_map,
                 'detections': 'shelf_measured', 'ears_and_toes': True}
@@ -218,7 +218,7 @@ def rows_of(only: Optional[Sequence[str]] = None):
 
 
 def load_record(path: Path, settings: dict) -> dict:
-    """The record at `path` if it was made with `settings` (per benchmark), else a new one."""
+    """Return the record at `path` if made with `settings` (per benchmark), else a new one."""
     record = {'settings': settings, 'runs': {}}
     if path.exists():
         old = json.loads(path.read_text())
@@ -246,7 +246,7 @@ def run_key(row: str, benchmark: str, seed: int) -> str:
 
 
 def row_runs(record: dict, row: str, benchmark: str) -> List[dict]:
-    """The finished runs of a row on a benchmark, by seed."""
+    """Return the finished runs of a row on a benchmark, by seed."""
     runs = record['runs']
     found = [(int(k.rsplit('|', 1)[1]), v) for k, v in runs.items()
              if k.rsplit('|', 1)[0] == f'{row}|{benchmark}']
@@ -267,7 +267,7 @@ def verdict_on(shipped: List[dict], off: List[dict], benchmark: str) -> Optional
 
 
 def overall_verdict(verdicts: Sequence[Optional[str]]) -> str:
-    """One word over the benchmarks: pays / costs / mixed / neutral ('-': nothing run)."""
+    """Return one word over the benchmarks: pays, costs, mixed or neutral ('-': none run)."""
     present = [v for v in verdicts if v]
     if not present:
         return '-'
@@ -277,7 +277,7 @@ def overall_verdict(verdicts: Sequence[Optional[str]]) -> str:
 
 
 def budget_rows(record: dict, benchmarks: Sequence[str]) -> List[dict]:
-    """The table as data: per row the mean figures, deltas and verdicts."""
+    """Return the table as data: per row the mean figures, deltas and verdicts."""
     names = [SHIPPED] + [n for n, _ in MECHANISMS]
     rows = []
     for name in names:
@@ -307,7 +307,7 @@ def _cell(value, form):
 
 
 def markdown_table(record: dict, benchmarks: Sequence[str]) -> str:
-    """The markdown table: figures per benchmark, shipped minus off, and the verdicts."""
+    """Return the markdown table: figures per benchmark, shipped minus off, verdicts."""
     overrides = dict(MECHANISMS)
     head = ['mechanism', 'off']
     for bench in benchmarks:
@@ -341,7 +341,7 @@ def markdown_table(record: dict, benchmarks: Sequence[str]) -> str:
 
 
 def describe(record: dict) -> str:
-    """What was run, for the markdown file."""
+    """Return what was run, for the markdown file."""
     s = record['settings']
     parts = []
     if 'shelf' in s:
@@ -394,7 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def make_benchmarks(args, names: Sequence[str]) -> Dict[str, object]:
-    """The benchmark objects named."""
+    """Return the benchmark objects named."""
     cache = Path(args.frame_cache) if args.frame_cache else None
     made = {}
     for name in names:
