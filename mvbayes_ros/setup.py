@@ -81,6 +81,7 @@ setup(
             'soak_benchmark = mvbayes_ros.tools.soak_benchmark:main',
             'detection_statistics = mvbayes_ros.tools.detection_statistics:main',
             'studio_benchmark = mvbayes_ros.tools.studio_benchmark:main',
+            'mechanism_budget = mvbayes_ros.tools.mechanism_budget:main',
         ],
     },
 )

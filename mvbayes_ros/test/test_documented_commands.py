@@ -24,6 +24,7 @@ TOOLS = {
     'speed_benchmark': 'mvbayes_ros.tools.speed_benchmark',
     'tracking_benchmark': 'mvbayes_ros.tools.tracking_benchmark',
     'studio_benchmark': 'mvbayes_ros.tools.studio_benchmark',
+    'mechanism_budget': 'mvbayes_ros.tools.mechanism_budget',
     'evaluate_models': 'mvbayes_ros.tools.evaluate_models',
     'train_models': 'mvbayes_ros.models.train',
     'convert_dataset': 'mvbayes_ros.tools.convert_dataset',

@@ -24,9 +24,10 @@ rows). Each row runs on three benchmarks, with one torch thread:
 The shipped row runs with tracker seeds 0..`--seeds`-1, every other row with
 0..`--row-seeds`-1. The shipped score minus a row's (what switching the mechanism off loses)
 is set against the seed noise: the standard deviation of the shipped row's seeds (at least
-`MIN_NOISE`), scaled to the difference of the two means, times two. Per benchmark a mechanism 'pays' (switching it off loses more than that),
-'costs' (switching it off gains more) or is 'neutral'; over the three its verdict is 'pays'
-(pays somewhere, costs nowhere), 'costs' (the reverse), 'mixed' or 'neutral'.
+`MIN_NOISE`), scaled to the difference of the two means, times two. Per benchmark a
+mechanism 'pays' (switching it off loses more than that), 'costs' (switching it off gains
+more) or is 'neutral'; over the three its verdict is 'pays' (pays somewhere, costs nowhere),
+'costs' (the reverse), 'mixed' or 'neutral'.
 
 The JSON record is rewritten after every run (row, benchmark, seed): an interrupted run goes
 on where it stopped when started again with the same settings, and runs benchmark by
@@ -38,6 +39,7 @@ import argparse
 import json
 import pickle
 import shutil
+from datetime import datetime, timezone
 from pathlib import Path
 import sys
 import time
@@ -219,7 +221,7 @@ def rows_of(only: Optional[Sequence[str]] = None):
 
 def load_record(path: Path, settings: dict) -> dict:
     """Return the record at `path` if made with `settings` (per benchmark), else a new one."""
-    record = {'settings': settings, 'runs': {}}
+    record = {'settings': settings, 'runs': {}, 'commands': []}
     if path.exists():
         old = json.loads(path.read_text())
         for key, value in settings.items():
@@ -228,6 +230,7 @@ def load_record(path: Path, settings: dict) -> dict:
                                  f'({old["settings"][key]}); give another --json or remove it')
         record['settings'] = {**old.get('settings', {}), **settings}
         record['runs'] = old.get('runs', {})
+        record['commands'] = old.get('commands', [])
     return record
 
 
@@ -238,6 +241,8 @@ def merge_record(record: dict, other: dict, origin: str) -> None:
             raise ValueError(f'{origin}: other {key} settings than the record')
         record['settings'][key] = value
     record['runs'].update(other.get('runs', {}))
+    record['commands'] = record.get('commands', []) + [
+        c for c in other.get('commands', []) if c not in record.get('commands', [])]
 
 
 def run_key(row: str, benchmark: str, seed: int) -> str:
@@ -311,11 +316,10 @@ def markdown_table(record: dict, benchmarks: Sequence[str]) -> str:
     overrides = dict(MECHANISMS)
     head = ['mechanism', 'off']
     for bench in benchmarks:
-        head += ([f'{bench} A1', f'{bench} A3', f'{bench} ids', f'{bench} seeds',
-                  f'{bench} shipped - off (margin)', bench]
-                 if bench == 'shelf' else
-                 [f'{bench} MOTA', f'{bench} switches', f'{bench} seeds',
-                  f'{bench} shipped - off (margin)', bench])
+        figures = 'A1 / A3' if bench == 'shelf' else 'MOTA'
+        counts = 'ids' if bench == 'shelf' else 'switches'
+        head += [f'{bench} {figures} (seeds)', f'{bench} {counts}',
+                 f'{bench} shipped - off (margin)', bench]
     head.append('verdict')
     lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * (len(head))]
     for row in budget_rows(record, benchmarks):
@@ -330,11 +334,11 @@ def markdown_table(record: dict, benchmarks: Sequence[str]) -> str:
             compare = [f'{vs["delta"]:+{form}} ({vs["margin"]:{form}})', vs['verdict']] if vs \
                 else ['-', '-']
             if bench == 'shelf':
-                cells += [_cell(f.get('A1'), '.2f'), _cell(f.get('A3'), '.2f'),
-                          _cell(f.get('track_ids'), '.1f'), str(f['seeds'])] + compare
+                cells += [f'{_cell(f.get("A1"), ".2f")} / {_cell(f.get("A3"), ".2f")} '
+                          f'({f["seeds"]})', _cell(f.get('track_ids'), '.1f')] + compare
             else:
-                cells += [_cell(f.get('mota'), '.4f'), _cell(f.get('switches'), '.1f'),
-                          str(f['seeds'])] + compare
+                cells += [f'{_cell(f.get("mota"), ".4f")} ({f["seeds"]})',
+                          _cell(f.get('switches'), '.1f')] + compare
         cells.append(row.get('verdict', '(reference)'))
         lines.append('| ' + ' | '.join(cells) + ' |')
     return '\n'.join(lines)
@@ -414,11 +418,17 @@ def write_outputs(record: dict, json_path: Path, markdown_path: Path,
     """Write the record and the markdown table; return the table."""
     table = markdown_table(record, benchmarks)
     record['table'] = budget_rows(record, benchmarks)
+    # Provenance as the records index reads it (tools/regenerate_records.record_status).
+    commands = record.get('commands') or ['mechanism_budget']
+    record['command'] = commands[0]
+    record['date'] = datetime.now(timezone.utc).isoformat(timespec='seconds')
     json_path.write_text(json.dumps(record, indent=1))
+    run = '\n'.join(f'    {c}' for c in commands)
     markdown_path.write_text(
         '# Mechanism budget (issue 20 item 5)\n\nWritten by `mechanism_budget` '
-        '(tools/mechanism_budget.py); shipped minus off > margin: the mechanism pays.\n\n'
-        f'{describe(record)}\n\n{table}\n')
+        '(tools/mechanism_budget.py); do not edit by hand. Shipped minus off above the margin: '
+        'the mechanism pays. The verdicts and their reading: docs/tracker.md, "The mechanism '
+        f'budget".\n\n{describe(record)}\n\nRun as:\n\n{run}\n\n{table}\n')
     return table
 
 
@@ -449,6 +459,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             return 0
         made = make_benchmarks(args, benchmarks)
         record = load_record(json_path, {k: b.settings() for k, b in made.items()})
+        command = ' '.join(['mechanism_budget'] + list(sys.argv[1:] if argv is None else argv))
+        if command not in record.setdefault('commands', []):
+            record['commands'].append(command)
     except (ValueError, TypeError, OSError) as err:
         print(f'mechanism_budget: error: {err}', file=sys.stderr)
         return 2
