@@ -71,8 +71,9 @@ def test_fields_peak_and_point_along_the_limbs(network, photo):
     (fields,) = network.fields([photo])
     assert fields.stride == 8.0 and fields.conf.shape == (14, 75, 64)
     head = _peaks(fields.conf[JOINT_INDEX['nose']], 0.2, fields.stride)
-    for name, expected in FACE.items():  # the head map peaks on nose and eyes
-        assert np.linalg.norm(head - expected, axis=1).min() < FACE_TOLERANCE_PX, name
+    # The head map (nose_first): one peak, on the nose
+    assert len(head) == 1
+    assert np.linalg.norm(head[0] - FACE['nose']) < FACE_TOLERANCE_PX, head
     for name, expected in BODY.items():
         peaks = _peaks(fields.conf[JOINT_INDEX[name]], 0.2, fields.stride)
         assert np.linalg.norm(peaks - expected, axis=1).min() < BODY_TOLERANCE_PX, name
