@@ -82,6 +82,7 @@
       proposal_radius: 0.5
       proposal_min_pairs: 2
       ray_proposal_radius: 0.3
+      pair_proposal_limb_tolerance: 0.0
       claim_radius: 0.1
       floor_depth_gain: 0.3
       floor_frames: 5

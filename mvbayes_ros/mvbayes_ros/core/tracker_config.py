@@ -89,6 +89,11 @@ class TrackerConfig:
     """Camera pairs that must triangulate a proposed point (three views give three; capped at
     the pairs present): one pair's point is too often a chance match along the epipolar line
     (false peaks, another person's joint), and in a crowd a wrong proposal steals joints."""
+    pair_proposal_limb_tolerance: float = 0.0
+    """A point only one camera pair triangulated may still propose a joint the track has a
+    learnt limb length to: when it lies within this (m) of that length from the parent joint
+    and within proposal_radius of the joint (0: off; core/pair_proposals.py). With three
+    cameras a joint one view misses otherwise gets no triangulated proposal."""
     ray_proposal_radius: float = 0.3
     """A joint that gets no triangulated proposal takes the nearest point on the line of
     sight of a same-joint peak in any view whose ray passes closer than this (m) (0: off):
@@ -224,7 +229,7 @@ class TrackerConfig:
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
                      'track_velocity', 'proposal_radius', 'frames_kept_one_view',
                      'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius',
-                     'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
+                     'pair_proposal_limb_tolerance', 'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if self.coverage_margin_px < 0:
