@@ -515,6 +515,10 @@ class SyntheticScene:
         joints = range(NUM_JOINTS) if joints is None else joints
         self._hidden[np.ix_(list(cameras), [person], list(frames), list(joints))] = True
 
+    def hidden_mask(self, t: int) -> np.ndarray:
+        """(C, P, 14) bool: the present people's joints a scripted spell hides in frame t."""
+        return self._hidden[:, self.present(t), t]
+
     def ground_truth(self):
         """Return per frame (person ids, joints (P, 14, 3)) for the evaluators."""
         return [(self.person_ids[self.present(t)], self.trajectories[self.present(t), t])

@@ -51,7 +51,11 @@ def record_run(scene, params: dict) -> dict:
     for t in range(len(scene)):
         frame = scene.frame(t)
         estimates = tracker.step(frame.fields)
-        views = (frame.in_view & ~frame.occluded).sum(0)            # (P, J)
+        # A view can detect a joint in its image that no spell hides (occluded or not: the
+        # measured detection model decides itself what an occluder costs).
+        hidden = scene.hidden_mask(t) if hasattr(scene, 'hidden_mask') else False
+        views = (frame.in_view & ~hidden).sum(0)                    # (P, J)
+        seen = {tr.track_id: tr.seen_twice for tr in tracker.tracks}
         frames.append({
             'gt_ids': frame.person_ids, 'gt': frame.joints, 'views': views,
             'ids': np.array([e.track_id for e in estimates], int),
@@ -59,7 +63,10 @@ def record_run(scene, params: dict) -> dict:
             'std': np.array([e.std for e in estimates], float).reshape(-1, NUM_JOINTS),
             'confidence': np.array([e.confidence for e in estimates],
                                    float).reshape(-1, NUM_JOINTS),
-            'lost': np.array([e.state == 'lost' for e in estimates], bool)})
+            'lost': np.array([e.state == 'lost' for e in estimates], bool),
+            'seen_twice': np.array([seen[e.track_id] if seen.get(e.track_id) is not None
+                                    else np.zeros(NUM_JOINTS, bool) for e in estimates],
+                                   bool).reshape(-1, NUM_JOINTS)})
     return {'frames': frames}
 
 
