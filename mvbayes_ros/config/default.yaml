@@ -84,6 +84,7 @@
       ray_proposal_radius: 0.3
       pair_proposal_limb_tolerance: 0.0
       claim_radius: 0.1
+      unsupported_spread_growth: 0.0
       floor_depth_gain: 0.3
       floor_frames: 5
       min_ray_descent: 0.15

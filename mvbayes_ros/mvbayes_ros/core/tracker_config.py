@@ -98,6 +98,11 @@ class TrackerConfig:
     """A joint that gets no triangulated proposal takes the nearest point on the line of
     sight of a same-joint peak in any view whose ray passes closer than this (m) (0: off):
     in a one-view spell the body otherwise drifts off the one view's peaks."""
+    unsupported_spread_growth: float = 0.0
+    """The reported spread of a joint grows by this (m) per consecutive frame that two views
+    have not seen it, in quadrature with the samples' own spread (0: the samples' spread
+    only; core/reported_spread.py). In a one-view spell the samples sit on the one view's
+    peak with a few cm of spread while the depth drifts by 10-20 cm."""
     floor_depth_gain: float = 0.3
     """Where no two views see a track's torso, move the whole track this fraction of the way
     along the line of sight of its lower ankle to where that ray meets the track's own floor
@@ -229,7 +234,8 @@ class TrackerConfig:
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
                      'track_velocity', 'proposal_radius', 'frames_kept_one_view',
                      'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius',
-                     'pair_proposal_limb_tolerance', 'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
+                     'pair_proposal_limb_tolerance', 'unsupported_spread_growth',
+                     'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if self.coverage_margin_px < 0:

@@ -18,8 +18,8 @@ frame is put in one class, by the track whose torso is nearest (within 0.3 m):
     off_hidden more than 10 cm off and not reported (spread or 'lost')
     no_track   no track near the person
 
-per joint and per number of views that see the joint (in the image, not occluded, not hidden
-by a spell), and per person situation (a one-view spell: at most one view sees it). The
+per joint and per number of views that could detect the joint (in the image and not hidden by
+a spell; occluded or not), and per person situation (a one-view spell: at most one view sees it). The
 class table says which mechanism would pay: a spread class is the uncertainty's report, off is
 the estimate. `--save` keeps the run so that `--load` re-reads it without tracking again.
 """
