@@ -3,7 +3,7 @@
 """Where a scene's MOTA is lost: per joint and situation, misses by their cause.
 
     miss_breakdown --family NAME --seed S [--frames N] [--head-map H] [--param name:=value]
-                   [--save PATH.npz] [--load PATH.npz]
+                   [--save PATH.npy] [--load PATH.npy] [--growth M]
 
 One run of the tracker through one family scene keeps every estimate (all states, joints and
 spreads). The scored MOTA (`tracking_benchmark`'s rule: 'lost' tracks and joints with spread
@@ -19,9 +19,9 @@ frame is put in one class, by the track whose torso is nearest (within 0.3 m):
     no_track   no track near the person
 
 per joint and per number of views that could detect the joint (in the image and not hidden by
-a spell; occluded or not), and per person situation (a one-view spell: at most one view sees it). The
-class table says which mechanism would pay: a spread class is the uncertainty's report, off is
-the estimate. `--save` keeps the run so that `--load` re-reads it without tracking again.
+a spell; occluded or not), and per person situation (a one-view spell: at most one view sees
+it). The class table says which mechanism would pay: a spread class is the uncertainty's
+report, off is the estimate. `--save` keeps the run so that `--load` re-reads it without tracking again.
 """
 import argparse
 import sys
@@ -34,10 +34,11 @@ from .scene_runs import tracker_rig
 from .speed_benchmark import make_tracker
 from .studio_benchmark import build_scene
 from .tracking_benchmark import MAX_JOINT_STD
+from ..core.reported_spread import frames_unsupported, reported_spread
 from ..core.skeleton import JOINT_INDEX, NUM_JOINTS
 from ..data.families import family_names, load_family
 from ..data.head_map import HEAD_MAPS
-from ..evaluation.mot import DEFAULT_JOINTS, evaluate_tracking, JOINT_THRESHOLD_M
+from ..evaluation.mot import DEFAULT_JOINTS, JOINT_THRESHOLD_M, evaluate_tracking
 
 CLASSES = ('reported', 'spread', 'lost', 'off', 'off_hidden', 'no_track')
 TORSO_GATE_M = 0.3
@@ -56,11 +57,16 @@ def record_run(scene, params: dict) -> dict:
         hidden = scene.hidden_mask(t) if hasattr(scene, 'hidden_mask') else False
         views = (frame.in_view & ~hidden).sum(0)                    # (P, J)
         seen = {tr.track_id: tr.seen_twice for tr in tracker.tracks}
+        own = {tr.track_id: tr.spread for tr in tracker.tracks}
         frames.append({
             'gt_ids': frame.person_ids, 'gt': frame.joints, 'views': views,
             'ids': np.array([e.track_id for e in estimates], int),
             'joints': np.array([e.joints for e in estimates], float).reshape(-1, NUM_JOINTS, 3),
             'std': np.array([e.std for e in estimates], float).reshape(-1, NUM_JOINTS),
+            # The samples' own spread, before unsupported_spread_growth: the same run
+            # scored as if the growth were off (it changes the report, not the filter).
+            'samples_std': np.array([own[e.track_id] for e in estimates],
+                                    float).reshape(-1, NUM_JOINTS),
             'confidence': np.array([e.confidence for e in estimates],
                                    float).reshape(-1, NUM_JOINTS),
             'lost': np.array([e.state == 'lost' for e in estimates], bool),
@@ -70,16 +76,34 @@ def record_run(scene, params: dict) -> dict:
     return {'frames': frames}
 
 
-def predictions(run: dict, max_std: Optional[float], include_lost: bool):
-    """Per-frame (ids, joints) from the recorded estimates, under one reporting rule."""
+def predictions(run: dict, max_std: Optional[float], include_lost: bool,
+                spread: str = 'std'):
+    """Per-frame (ids, joints) from the recorded estimates, under one reporting rule.
+
+    `spread`: 'std' (what the tracker reported) or 'samples_std' (the samples' own).
+    """
     out = []
     for f in run['frames']:
         keep = np.ones(len(f['ids']), bool) if include_lost else ~f['lost']
         poses = f['joints'][keep].copy()
         if max_std is not None:
-            poses[f['std'][keep] > max_std] = np.nan
+            poses[f[spread][keep] > max_std] = np.nan
         out.append((f['ids'][keep], poses))
     return out
+
+
+def with_growth(run: dict, growth: float) -> dict:
+    """The run as if reported with `unsupported_spread_growth` = growth (exact: it changes only
+    the report, so the samples' spread and which joints two views saw give it back)."""
+    counts, frames = {}, []
+    for f in run['frames']:
+        own = f.get('samples_std', f['std'])
+        std = np.empty_like(own)
+        for i, track_id in enumerate(f['ids']):
+            counts[track_id] = frames_unsupported(counts.get(track_id), f['seen_twice'][i])
+            std[i] = reported_spread(own[i], counts[track_id], growth)
+        frames.append(dict(f, std=std))
+    return {'frames': frames}
 
 
 def classify(run: dict, max_std: float, min_joints_seen: int = 1):
@@ -127,11 +151,14 @@ def report(run: dict, max_std: float) -> str:
     """Text: MOTA under the reporting rules, then the class tables."""
     truth = [(f['gt_ids'], f['gt']) for f in run['frames']]
     lines = []
-    for label, std, lost in (('scored (spread rule, no lost)', max_std, False),
-                             ('no spread rule', None, False),
-                             ('lost tracks reported', max_std, True),
-                             ('neither', None, True)):
-        rep = evaluate_tracking(truth, predictions(run, std, lost))
+    rules = [('scored (spread rule, no lost)', max_std, False, 'std'),
+             ('no spread rule', None, False, 'std'),
+             ('lost tracks reported', max_std, True, 'std'),
+             ('neither', None, True, 'std')]
+    if 'samples_std' in run['frames'][0]:
+        rules.insert(1, ("scored, the samples' own spread", max_std, False, 'samples_std'))
+    for label, std, lost, spread in rules:
+        rep = evaluate_tracking(truth, predictions(run, std, lost, spread))
         per = ' '.join(f'{n[:7]} {m.mota:.3f} (FN {m.misses} FP {m.false_positives} '
                        f'sw {m.id_switches})' for n, m in rep.joints.items())
         lines.append(f'{label:32s} mean {rep.average["mota"]:.3f} | person switches '
@@ -172,6 +199,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--max-joint-std', type=float, default=MAX_JOINT_STD)
     parser.add_argument('--save', metavar='PATH')
     parser.add_argument('--load', metavar='PATH')
+    parser.add_argument('--growth', type=float, default=None, metavar='M',
+                        help='score as if unsupported_spread_growth were M (a loaded or new '
+                             'run; the filter is the same, only the report changes)')
     add_param_argument(parser)
     args = parser.parse_args(argv)
     if args.load:
@@ -184,6 +214,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         run = record_run(scene, parse_params(args.param))
         if args.save:
             save(run, args.save)
+    if args.growth is not None:
+        run = with_growth(run, args.growth)
     print(report(run, args.max_joint_std))
     return 0
 
