@@ -82,9 +82,7 @@
       proposal_radius: 0.5
       proposal_min_pairs: 2
       ray_proposal_radius: 0.3
-      pair_proposal_limb_tolerance: 0.0
       claim_radius: 0.1
-      unsupported_spread_growth: 0.0
       floor_depth_gain: 0.3
       floor_frames: 5
       min_ray_descent: 0.15

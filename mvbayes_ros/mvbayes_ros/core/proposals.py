@@ -23,7 +23,6 @@ import numpy as np
 import torch
 
 from .initialisation import frame_peaks
-from .pair_proposals import assign_pair_points, own_lengths
 from .scoring import seen_twice
 from .skeleton import LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
 
@@ -62,22 +61,14 @@ def propose_joints(obs, samples: torch.Tensor, tracks, config, initialiser, rig,
     peaks = frame_peaks(obs, obs.conf, cfg.peak_threshold, cfg.max_peaks_per_map)
     # Only the joint types some track wants: most frames need a few, or none.
     peaks = peaks[np.isin(peaks[:, 1].astype(int), np.flatnonzero(wanted.any(0)))]
-    points, single_pair = [], []
+    points = []
     for triangulated in initialiser.triangulate(peaks, obs.present):
         counted = np.hstack([triangulated[:, :3], np.ones((len(triangulated), 1))])
         clusters = initialiser.cluster(counted)      # weight column: pair count
         points.append(clusters[clusters[:, 3] >= min_pairs])
-        single_pair.append(clusters[clusters[:, 3] < min_pairs])
     centres = centres.cpu().numpy()
     targets, found = assign_points(centres, points, cfg.proposal_radius)
     found &= wanted
-    if cfg.pair_proposal_limb_tolerance > 0 and (wanted & ~found).any():
-        by_pair, paired = assign_pair_points(
-            centres, single_pair, own_lengths(tracks), cfg.proposal_radius,
-            cfg.pair_proposal_limb_tolerance, PARENT, PARENT_LIMB, _nearest_owned)
-        paired &= wanted & ~found
-        targets[paired] = by_pair[paired]
-        found |= paired
     if cfg.ray_proposal_radius > 0 and (wanted & ~found).any():
         peaks = peaks[obs.present[peaks[:, 0].astype(int)]]
         origins, directions = peak_rays(rig, peaks)

@@ -16,7 +16,6 @@ import numpy as np
 import torch
 
 from .body_prior import OwnLimbLengths
-from .reported_spread import frames_unsupported, reported_spread
 from .skeleton import JOINT_INDEX
 from .tracker_config import TrackerConfig
 
@@ -67,7 +66,6 @@ class Track:
     floor_sum: float = 0.0        # sum of the lower ankle's heights, frames two views saw both
     floor_frames: int = 0         # frames counted in floor_sum
     seeing_views: np.ndarray = field(default=None)  # (C,) bool: views seeing min_joints joints
-    frames_unsupported: np.ndarray = field(default=None)  # (J,) frames since two views saw it
 
     @classmethod
     def start(cls, track_id: int, samples, state, config: TrackerConfig) -> 'Track':
@@ -97,8 +95,6 @@ class Track:
         self.covariance = estimate.covariance
         self.confidence = estimate.confidence
         self.seen_twice = estimate.seen_twice
-        self.frames_unsupported = frames_unsupported(self.frames_unsupported,
-                                                     estimate.seen_twice)
         self.limbs.update(estimate.mean, estimate.seen_twice)
         if estimate.seen_twice[ANKLES].all():
             self.floor_sum += float(estimate.mean[ANKLES, 2].min())
@@ -136,9 +132,7 @@ class Track:
             state = 'confirmed'
         else:
             state = 'tentative'
-        spread = reported_spread(self.spread, self.frames_unsupported,
-                                 config.unsupported_spread_growth)
-        return TrackEstimate(self.track_id, self.mean.copy(), spread.copy(),
+        return TrackEstimate(self.track_id, self.mean.copy(), self.spread.copy(),
                              self.confidence.copy(), self.age, self.frames_unobserved,
                              state, self.score,
                              *(None if v is None else v.copy()

@@ -89,20 +89,10 @@ class TrackerConfig:
     """Camera pairs that must triangulate a proposed point (three views give three; capped at
     the pairs present): one pair's point is too often a chance match along the epipolar line
     (false peaks, another person's joint), and in a crowd a wrong proposal steals joints."""
-    pair_proposal_limb_tolerance: float = 0.0
-    """A point only one camera pair triangulated may still propose a joint the track has a
-    learnt limb length to: when it lies within this (m) of that length from the parent joint
-    and within proposal_radius of the joint (0: off; core/pair_proposals.py). With three
-    cameras a joint one view misses otherwise gets no triangulated proposal."""
     ray_proposal_radius: float = 0.3
     """A joint that gets no triangulated proposal takes the nearest point on the line of
     sight of a same-joint peak in any view whose ray passes closer than this (m) (0: off):
     in a one-view spell the body otherwise drifts off the one view's peaks."""
-    unsupported_spread_growth: float = 0.0
-    """The reported spread of a joint grows by this (m) per consecutive frame that two views
-    have not seen it, in quadrature with the samples' own spread (0: the samples' spread
-    only; core/reported_spread.py). In a one-view spell the samples sit on the one view's
-    peak with a few cm of spread while the depth drifts by 10-20 cm."""
     floor_depth_gain: float = 0.3
     """Where no two views see a track's torso, move the whole track this fraction of the way
     along the line of sight of its lower ankle to where that ray meets the track's own floor
@@ -234,7 +224,6 @@ class TrackerConfig:
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
                      'track_velocity', 'proposal_radius', 'frames_kept_one_view',
                      'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius',
-                     'pair_proposal_limb_tolerance', 'unsupported_spread_growth',
                      'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')

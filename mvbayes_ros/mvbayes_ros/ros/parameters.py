@@ -143,8 +143,6 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'proposal_radius': (0.0, 5.0),
     'proposal_min_pairs': (1, 100),
     'ray_proposal_radius': (0.0, 5.0),
-    'pair_proposal_limb_tolerance': (0.0, 0.5),
-    'unsupported_spread_growth': (0.0, 1.0),
     'claim_radius': (0.0, 2.0),
     'floor_depth_gain': (0.0, 1.0),
     'floor_frames': (1, 100000),

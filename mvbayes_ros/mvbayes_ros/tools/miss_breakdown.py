@@ -34,7 +34,6 @@ from .scene_runs import tracker_rig
 from .speed_benchmark import make_tracker
 from .studio_benchmark import build_scene
 from .tracking_benchmark import MAX_JOINT_STD
-from ..core.reported_spread import frames_unsupported, reported_spread
 from ..core.skeleton import JOINT_INDEX, NUM_JOINTS
 from ..data.families import family_names, load_family
 from ..data.head_map import HEAD_MAPS
@@ -57,16 +56,11 @@ def record_run(scene, params: dict) -> dict:
         hidden = scene.hidden_mask(t) if hasattr(scene, 'hidden_mask') else False
         views = (frame.in_view & ~hidden).sum(0)                    # (P, J)
         seen = {tr.track_id: tr.seen_twice for tr in tracker.tracks}
-        own = {tr.track_id: tr.spread for tr in tracker.tracks}
         frames.append({
             'gt_ids': frame.person_ids, 'gt': frame.joints, 'views': views,
             'ids': np.array([e.track_id for e in estimates], int),
             'joints': np.array([e.joints for e in estimates], float).reshape(-1, NUM_JOINTS, 3),
             'std': np.array([e.std for e in estimates], float).reshape(-1, NUM_JOINTS),
-            # The samples' own spread, before unsupported_spread_growth: the same run
-            # scored as if the growth were off (it changes the report, not the filter).
-            'samples_std': np.array([own[e.track_id] for e in estimates],
-                                    float).reshape(-1, NUM_JOINTS),
             'confidence': np.array([e.confidence for e in estimates],
                                    float).reshape(-1, NUM_JOINTS),
             'lost': np.array([e.state == 'lost' for e in estimates], bool),
@@ -76,32 +70,33 @@ def record_run(scene, params: dict) -> dict:
     return {'frames': frames}
 
 
-def predictions(run: dict, max_std: Optional[float], include_lost: bool,
-                spread: str = 'std'):
-    """Per-frame (ids, joints) from the recorded estimates, under one reporting rule.
-
-    `spread`: 'std' (what the tracker reported) or 'samples_std' (the samples' own).
-    """
+def predictions(run: dict, max_std: Optional[float], include_lost: bool):
+    """Per-frame (ids, joints) from the recorded estimates, under one reporting rule."""
     out = []
     for f in run['frames']:
         keep = np.ones(len(f['ids']), bool) if include_lost else ~f['lost']
         poses = f['joints'][keep].copy()
         if max_std is not None:
-            poses[f[spread][keep] > max_std] = np.nan
+            poses[f['std'][keep] > max_std] = np.nan
         out.append((f['ids'][keep], poses))
     return out
 
 
 def with_growth(run: dict, growth: float) -> dict:
-    """The run as if reported with `unsupported_spread_growth` = growth (exact: it changes only
-    the report, so the samples' spread and which joints two views saw give it back)."""
+    """The run as if each joint's reported spread grew by `growth` (m) per frame in a row that
+    two views did not see it (in quadrature with the samples' spread).
+
+    A what-if of the report only: the filter would run the same, so the recorded spread and
+    which joints two views saw give the answer without tracking again. (Tried as a tracker
+    option, docs/tracker.md: in one-view spells it hides more good joints than bad ones.)
+    """
     counts, frames = {}, []
     for f in run['frames']:
-        own = f.get('samples_std', f['std'])
-        std = np.empty_like(own)
+        std = f['std'].copy()
         for i, track_id in enumerate(f['ids']):
-            counts[track_id] = frames_unsupported(counts.get(track_id), f['seen_twice'][i])
-            std[i] = reported_spread(own[i], counts[track_id], growth)
+            previous = counts.get(track_id, np.zeros(NUM_JOINTS, int))
+            counts[track_id] = np.where(f['seen_twice'][i], 0, previous + 1)
+            std[i] = np.hypot(std[i], growth * counts[track_id])
         frames.append(dict(f, std=std))
     return {'frames': frames}
 
@@ -151,14 +146,11 @@ def report(run: dict, max_std: float) -> str:
     """Text: MOTA under the reporting rules, then the class tables."""
     truth = [(f['gt_ids'], f['gt']) for f in run['frames']]
     lines = []
-    rules = [('scored (spread rule, no lost)', max_std, False, 'std'),
-             ('no spread rule', None, False, 'std'),
-             ('lost tracks reported', max_std, True, 'std'),
-             ('neither', None, True, 'std')]
-    if 'samples_std' in run['frames'][0]:
-        rules.insert(1, ("scored, the samples' own spread", max_std, False, 'samples_std'))
-    for label, std, lost, spread in rules:
-        rep = evaluate_tracking(truth, predictions(run, std, lost, spread))
+    for label, std, lost in (('scored (spread rule, no lost)', max_std, False),
+                             ('no spread rule', None, False),
+                             ('lost tracks reported', max_std, True),
+                             ('neither', None, True)):
+        rep = evaluate_tracking(truth, predictions(run, std, lost))
         per = ' '.join(f'{n[:7]} {m.mota:.3f} (FN {m.misses} FP {m.false_positives} '
                        f'sw {m.id_switches})' for n, m in rep.joints.items())
         lines.append(f'{label:32s} mean {rep.average["mota"]:.3f} | person switches '
@@ -200,8 +192,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--save', metavar='PATH')
     parser.add_argument('--load', metavar='PATH')
     parser.add_argument('--growth', type=float, default=None, metavar='M',
-                        help='score as if unsupported_spread_growth were M (a loaded or new '
-                             'run; the filter is the same, only the report changes)')
+                        help='score as if the reported spread grew by M (m) per frame two '
+                             'views did not see a joint (with_growth)')
     add_param_argument(parser)
     args = parser.parse_args(argv)
     if args.load:
