@@ -1,10 +1,9 @@
 # Copyright 2026 mvbayes_ros maintainers
 # SPDX-License-Identifier: MIT
 """miss_breakdown: every ground-truth joint in one class, and the spread-growth what-if."""
-import numpy as np
-
 from mvbayes_ros.core.skeleton import JOINT_INDEX, NUM_JOINTS
 from mvbayes_ros.tools.miss_breakdown import CLASSES, classify, with_growth
+import numpy as np
 
 WRIST = JOINT_INDEX['left_wrist']
 NOSE = JOINT_INDEX['nose']

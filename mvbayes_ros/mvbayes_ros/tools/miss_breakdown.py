@@ -21,7 +21,8 @@ frame is put in one class, by the track whose torso is nearest (within 0.3 m):
 per joint and per number of views that could detect the joint (in the image and not hidden by
 a spell; occluded or not), and per person situation (a one-view spell: at most one view sees
 it). The class table says which mechanism would pay: a spread class is the uncertainty's
-report, off is the estimate. `--save` keeps the run so that `--load` re-reads it without tracking again.
+report, off is the estimate. `--save` keeps the run so that `--load` re-reads it without
+tracking again.
 """
 import argparse
 import sys
@@ -37,7 +38,7 @@ from .tracking_benchmark import MAX_JOINT_STD
 from ..core.skeleton import JOINT_INDEX, NUM_JOINTS
 from ..data.families import family_names, load_family
 from ..data.head_map import HEAD_MAPS
-from ..evaluation.mot import DEFAULT_JOINTS, JOINT_THRESHOLD_M, evaluate_tracking
+from ..evaluation.mot import DEFAULT_JOINTS, evaluate_tracking, JOINT_THRESHOLD_M
 
 CLASSES = ('reported', 'spread', 'lost', 'off', 'off_hidden', 'no_track')
 TORSO_GATE_M = 0.3
@@ -83,12 +84,13 @@ def predictions(run: dict, max_std: Optional[float], include_lost: bool):
 
 
 def with_growth(run: dict, growth: float) -> dict:
-    """The run as if each joint's reported spread grew by `growth` (m) per frame in a row that
-    two views did not see it (in quadrature with the samples' spread).
+    """Return the run as if the reported spreads grew by `growth` (m) per unsupported frame.
 
-    A what-if of the report only: the filter would run the same, so the recorded spread and
-    which joints two views saw give the answer without tracking again. (Tried as a tracker
-    option, docs/tracker.md: in one-view spells it hides more good joints than bad ones.)
+    A joint's spread grows, in quadrature with the samples' spread, by `growth` for every
+    frame in a row that two views did not see it. A what-if of the report only: the filter
+    would run the same, so the recorded spread and which joints two views saw give the
+    answer without tracking again. (Tried as a tracker option, docs/tracker.md: in one-view
+    spells it hides more good joints than bad ones.)
     """
     counts, frames = {}, []
     for f in run['frames']:
