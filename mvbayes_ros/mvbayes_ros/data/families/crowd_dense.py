@@ -148,14 +148,18 @@ def milling_clips():
 
 
 def make_scene(seed: int, detection_model: str = 'shelf_measured',
-               num_frames: int = DEFAULT_FRAMES) -> SyntheticScene:
-    """Return the family's scene for `seed` (the family interface of `data.families`)."""
+               num_frames: int = DEFAULT_FRAMES,
+               scene_type: type = ClearanceScene) -> SyntheticScene:
+    """Return the family's scene for `seed` (the family interface of `data.families`).
+
+    `scene_type`: the layout (`ClearanceScene` or a subclass with other clips).
+    """
     half_side = 0.5 * np.sqrt(FLOOR_PER_PERSON_M2 * NUM_PEOPLE)
     return make_studio_scene(num_people=NUM_PEOPLE, num_cameras=4, num_frames=num_frames,
                              seed=seed, half_side=half_side, hide_events=1,
                              detection_model=detection_model,
                              min_presence=round(MIN_PRESENCE * num_frames / DEFAULT_FRAMES),
-                             min_separation=MIN_CLEARANCE_M, scene_type=ClearanceScene)
+                             min_separation=MIN_CLEARANCE_M, scene_type=scene_type)
 
 
 def closest_approach(scene: SyntheticScene) -> dict:
