@@ -28,7 +28,7 @@ def _record(scores):
         for seed, value in enumerate(values):
             extra = {'A1': value, 'A3': value, 'track_ids': 3} if bench == 'shelf' else \
                 {'mota': value, 'switches': 0}
-            runs[budget.run_key(row, bench, seed)] = dict(score=value, **extra)
+            runs[budget.run_key(row, bench, seed)] = dict(score=value, digest=value, **extra)
     return {'settings': {}, 'runs': runs}
 
 
@@ -51,7 +51,9 @@ def test_a_mechanism_pays_costs_or_is_neutral_against_the_shipped_seed_noise():
     family = rows['claimed peaks']['benchmarks']['family']['vs_shipped']
     assert family['noise'] == budget.MIN_NOISE['family']
     assert family['verdict'] == 'costs'
-    assert rows['claimed peaks']['benchmarks']['studio']['vs_shipped']['verdict'] == 'neutral'
+    claimed_studio = rows['claimed peaks']['benchmarks']['studio']['vs_shipped']
+    assert claimed_studio['verdict'] == 'neutral' and claimed_studio['identical']
+    assert not family['identical']
     assert rows['proposals']['verdict'] == 'pays'          # pays on one, neutral on the other
     assert rows['floor depth']['verdict'] == 'costs'
     assert rows['claimed peaks']['verdict'] == 'costs'
@@ -60,6 +62,8 @@ def test_a_mechanism_pays_costs_or_is_neutral_against_the_shipped_seed_noise():
     table = budget.markdown_table(record, ['studio', 'family'])
     line = next(t for t in table.splitlines() if t.startswith('| proposals |'))
     assert line.endswith('| pays |') and '+0.0550' in line
+    line = next(t for t in table.splitlines() if t.startswith('| claimed peaks |'))
+    assert '+0.0050 (0.0173, output = shipped) | neutral |' in line
     # A benchmark not yet run leaves the verdict partial.
     assert budget.budget_rows(record, ['studio', 'family', 'shelf'])[1]['verdict'] == \
         'pays (partial)'

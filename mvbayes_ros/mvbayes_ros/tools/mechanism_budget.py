@@ -268,7 +268,11 @@ def verdict_on(shipped: List[dict], off: List[dict], benchmark: str) -> Optional
     margin = NOISE_FACTOR * noise * float(np.sqrt(1.0 / len(ship) + 1.0 / len(cut)))
     delta = float(ship.mean() - cut.mean())
     verdict = 'pays' if delta > margin else 'costs' if delta < -margin else 'neutral'
-    return {'delta': delta, 'margin': margin, 'noise': noise, 'verdict': verdict}
+    # The same output poses as the shipped run of the same seed: the mechanism never acted.
+    identical = all(o.get('digest') is not None and o.get('digest') == s.get('digest')
+                    for o, s in zip(off, shipped))
+    return {'delta': delta, 'margin': margin, 'noise': noise, 'verdict': verdict,
+            'identical': identical}
 
 
 def overall_verdict(verdicts: Sequence[Optional[str]]) -> str:
@@ -331,8 +335,9 @@ def markdown_table(record: dict, benchmarks: Sequence[str]) -> str:
             f = row['benchmarks'][bench]
             vs = f.get('vs_shipped')
             form = '.2f' if bench == 'shelf' else '.4f'
-            compare = [f'{vs["delta"]:+{form}} ({vs["margin"]:{form}})', vs['verdict']] if vs \
-                else ['-', '-']
+            same = ', output = shipped' if vs and vs['identical'] else ''
+            compare = [f'{vs["delta"]:+{form}} ({vs["margin"]:{form}}{same})', vs['verdict']] \
+                if vs else ['-', '-']
             if bench == 'shelf':
                 cells += [f'{_cell(f.get("A1"), ".2f")} / {_cell(f.get("A3"), ".2f")} '
                           f'({f["seeds"]})', _cell(f.get('track_ids'), '.1f')] + compare
