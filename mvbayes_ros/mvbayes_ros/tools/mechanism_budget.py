@@ -36,11 +36,11 @@ end (and by `--table-only` from a record). `--frame-cache DIR` keeps the rendere
 frames on disk, so that each scene is rendered once for all rows (about 8 MB a frame).
 """
 import argparse
+from datetime import datetime, timezone
 import json
+from pathlib import Path
 import pickle
 import shutil
-from datetime import datetime, timezone
-from pathlib import Path
 import sys
 import time
 from typing import Dict, List, Optional, Sequence
