@@ -32,7 +32,7 @@ import numpy as np
 import torch
 
 from .initialisation import frame_peaks
-from .proposals import insert_proposals, PARENT, PARENT_LIMB
+from .proposals import insert_proposals, nearest_owned, PARENT, PARENT_LIMB
 from .scoring import seen_twice
 from .skeleton import LIMB_LENGTH_RANGE, LIMBS, NUM_JOINTS
 
@@ -118,7 +118,8 @@ def propose_limbs(obs, samples: torch.Tensor, tracks, config, initialiser,
         # strong (and whose parent stayed) competes for ownership but takes nothing.
         cost = torch.where(supported, -rank[:, 1:], torch.full_like(length, np.inf))
         allowed = better & eligible[:, None]
-        best, ok = _best_owned(cost, allowed)
+        best, ok = (torch.as_tensor(a, device=cost.device)
+                    for a in nearest_owned(cost.cpu().numpy(), allowed.cpu().numpy()))
         if not bool(ok.any()):
             continue
         rows = ok.nonzero()[:, 0]
@@ -131,17 +132,3 @@ def propose_limbs(obs, samples: torch.Tensor, tracks, config, initialiser,
                                         device=samples.device)
     proposed = insert_proposals(by_track, centres + shift, moved, chosen, noise)
     return proposed.reshape(t * n, NUM_JOINTS, 3)
-
-
-def _best_owned(cost: torch.Tensor, allowed: torch.Tensor):
-    """Each track's cheapest candidate among those it owns: cost (T, K), inf = not its limb.
-
-    A candidate is owned by the track with the lowest cost for it (over every track, also
-    those `allowed` bars). Returns (T,) candidate indices and a (T,) bool mask.
-    """
-    t = cost.shape[0]
-    owner = cost.argmin(0)                                           # (K,)
-    mine = owner[None, :] == torch.arange(t, device=cost.device)[:, None]
-    cost = torch.where(mine & allowed, cost, torch.full_like(cost, np.inf))
-    best = cost.argmin(1)
-    return best, torch.isfinite(cost[torch.arange(t, device=cost.device), best])

@@ -121,13 +121,13 @@ def assign_points(centres: np.ndarray, points_per_joint, radius: float):
             reach = np.linalg.norm(centres[:, None, parent] - points[None, :, :3], axis=-1)
             admissible |= (reach >= low) & (reach <= high)
         cost[~admissible] = np.inf
-        best, ok = _nearest_owned(cost)
+        best, ok = nearest_owned(cost)
         targets[ok, joint] = points[best[ok], :3]
         found[ok, joint] = True
     return targets, found
 
 
-def _nearest_owned(cost: np.ndarray, allowed: np.ndarray = None):
+def nearest_owned(cost: np.ndarray, allowed: np.ndarray = None):
     """Pick each track's nearest candidate among those it owns: cost (T, K), inf = barred.
 
     A candidate belongs to the track it is nearest to (ownership counts every admissible
@@ -224,7 +224,7 @@ def assign_rays(centres: np.ndarray, joints: np.ndarray, origins: np.ndarray,
                             cost)
             admissible |= reach
         cost[~admissible] = np.inf
-        best, ok = _nearest_owned(cost, None if allowed is None else allowed[:, rows])
+        best, ok = nearest_owned(cost, None if allowed is None else allowed[:, rows])
         targets[ok, joint] = target[np.flatnonzero(ok), best[ok]]
         found[ok, joint] = True
     return targets, found
