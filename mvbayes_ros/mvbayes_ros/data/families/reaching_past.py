@@ -46,8 +46,7 @@ def make_scene(seed: int, detection_model: str = 'shelf_measured',
     presence = [(0, num_frames), (0, num_frames)] + [(int(e), num_frames) for e in entries]
     rig = make_ring_rig(num_cameras, radius=4.0, height=2.2, image_size=(1032, 776),
                         start_angle=float(rng.uniform(0.0, 2.0 * np.pi)))
-    noise = NoiseConfig(jitter_px=2.0, miss_rate=0.05, false_peaks=0.3, score_range=(0.6, 1.0),
-                        paf_range=(0.6, 1.0), occlusion=True)
+    noise = NoiseConfig.realistic()
     config = SceneConfig(num_people=num_people, num_frames=num_frames,
                          volume=((-0.8, 0.8), (-0.8, 0.8)), min_separation=0.6,
                          presence=presence, noise=noise, detection_model=detection_model)

@@ -4,6 +4,8 @@
 
 The scene `tracking_benchmark` has always scored (its defaults), as a scene family.
 """
+from dataclasses import replace
+
 import numpy as np
 
 from ..synthetic import make_ring_rig, NoiseConfig, SceneConfig, SyntheticScene
@@ -39,8 +41,7 @@ def make_studio_scene(num_people: int = 6, num_cameras: int = 4, num_frames: int
     """
     rig = make_ring_rig(num_cameras, radius=half_side + 3.0, height=1.8,
                         image_size=(1032, 776))
-    noise = NoiseConfig(jitter_px=2.0, miss_rate=0.05, false_peaks=0.3, score_range=(0.6, 1.0),
-                        paf_range=(0.6, 1.0), occlusion=True, occlusion_scale=1.2)
+    noise = replace(NoiseConfig.realistic(), occlusion_scale=1.2)
     config = SceneConfig(num_people=num_people, num_frames=num_frames,
                          volume=((-half_side, half_side), (-half_side, half_side)),
                          min_separation=min_separation, enter_exit=True,
