@@ -28,6 +28,16 @@ def _pairwise(projections, uv, cams):
     return np.array(points), np.array(generators)
 
 
+def _first_frame_candidates(rig, scene):
+    """Return the scene's first frame and its initialisation candidates above the trigger."""
+    tracker = build_tracker(rig, FAST)
+    frame = scene.frame(0)
+    obs = FrameObservation(frame.fields, tracker.torch_rig, tracker.device,
+                           tracker.config.paf_samples, tracker.config.eps)
+    return frame, [c for c in tracker.initialiser.candidates(obs, obs.conf)
+                   if c.score >= tracker.config.trigger_threshold]
+
+
 def test_one_point_per_person_and_chance_matches_stay_apart():
     rig = make_ring_rig(5)
     projections = rig.projection_matrices
@@ -60,12 +70,7 @@ def test_every_person_is_one_whole_candidate_despite_pixel_noise(seed):
     rig = make_ring_rig(5)
     scene = SyntheticScene(rig, SceneConfig(num_people=3, num_frames=1,
                                             noise=NoiseConfig(jitter_px=2.0)), seed=seed)
-    tracker = build_tracker(rig, FAST)
-    frame = scene.frame(0)
-    obs = FrameObservation(frame.fields, tracker.torch_rig, tracker.device,
-                           tracker.config.paf_samples, tracker.config.eps)
-    candidates = [c for c in tracker.initialiser.candidates(obs, obs.conf)
-                  if c.score >= tracker.config.trigger_threshold]
+    frame, candidates = _first_frame_candidates(rig, scene)
     for truth in frame.joints:
         error = [np.linalg.norm(c.joints - truth, axis=1).mean() for c in candidates]
         best = candidates[int(np.argmin(error))]
@@ -83,12 +88,7 @@ def test_limbs_go_to_the_person_all_views_support():
     for seed in (0, 3):
         scene = SyntheticScene(rig, SceneConfig(num_people=4, num_frames=1,
                                                 detection_model='shelf_measured'), seed=seed)
-        tracker = build_tracker(rig, FAST)
-        frame = scene.frame(0)
-        obs = FrameObservation(frame.fields, tracker.torch_rig, tracker.device,
-                               tracker.config.paf_samples, tracker.config.eps)
-        candidates = [c for c in tracker.initialiser.candidates(obs, obs.conf)
-                      if c.score >= tracker.config.trigger_threshold]
+        frame, candidates = _first_frame_candidates(rig, scene)
         for truth in frame.joints:
             errors = [np.linalg.norm(c.joints - truth, axis=1) for c in candidates]
             best = errors[int(np.argmin([e.mean() for e in errors]))]
