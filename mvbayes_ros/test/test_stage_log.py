@@ -24,3 +24,14 @@ def test_the_node_stage_log_reads_back_as_stage_timings(tmp_path):
     assert summary['frame_ms']['median'] == pytest.approx(20.0)
     assert summary['counts']['tracks']['max'] == 3
     assert 'decode' in timings.table()
+
+
+def test_the_timing_header_names_the_node_threads_not_the_benchmark_s():
+    import torch
+    from mvbayes_ros.tools.shelf_benchmark import tracker_threads
+    torch_threads = torch.get_num_threads()
+    node_threads = torch_threads + 1
+    assert tracker_threads('node', {'num_threads': node_threads}) == node_threads
+    assert tracker_threads('node', {'num_threads': 0}) == 'default'
+    assert tracker_threads('node', {}) == 1
+    assert tracker_threads('in-process', {'num_threads': node_threads}) == torch_threads

@@ -799,23 +799,36 @@ def main(argv=None) -> int:
 
 def write_timing(args, results, mode, params, argv):
     """Print the first run's per-stage table and write every run's timings to --timing."""
-    import torch
     results = [r for r in results if r.timings is not None and r.timings.frames]
     if not results:
         print(f'timing: no stage timings came back; nothing written to {args.timing}')
         return
-    print(f'\nper-stage milliseconds per frame (first run, torch threads '
-          f'{torch.get_num_threads()}):')
+    threads = tracker_threads(mode, params)
+    print(f'\nper-stage milliseconds per frame (first run, tracker torch threads {threads}):')
     print(results[0].timings.table())
     runs = [{'seed': r.seed, 'summary': r.timings.summary(), 'per_frame': r.timings.frames}
             for r in results]
     record = {'command': 'shelf_benchmark ' + ' '.join(sys.argv[1:] if argv is None else argv),
-              'mode': mode, 'params': params, 'torch_threads': torch.get_num_threads(),
+              'mode': mode, 'params': params, 'torch_threads': threads,
               'frames': [args.benchmark.frames[0], args.benchmark.frames[-1]],
               'summary': results[0].timings.summary(), 'runs': runs}
     Path(args.timing).parent.mkdir(parents=True, exist_ok=True)
     Path(args.timing).write_text(json.dumps(record, indent=1))
     print(f'timing: {args.timing}')
+
+
+def tracker_threads(mode: str, params: dict):
+    """Return the torch thread count the tracker ran with, or 'default' where torch chose it.
+
+    In-process the tracker set this process's count; in node mode it ran in the node's
+    process, which applied the num_threads parameter (0 leaves torch's default there).
+    """
+    import torch
+    if mode == 'in-process':
+        return torch.get_num_threads()
+    from ..core.build import default_parameters
+    threads = int(params.get('num_threads', default_parameters()['num_threads']))
+    return threads if threads > 0 else 'default'
 
 
 def check_goal(args, results, mode, params, dataset) -> int:
