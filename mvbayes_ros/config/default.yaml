@@ -98,7 +98,10 @@
       cluster_distance: 0.05
       cluster_linkage: ward
       multiview_joints: false
+      exclusive_peaks: false
       limbs_by_all_views: false
+      join_fragments: false
+      fragment_join_distance: 0.2
       paf_threshold: 0.5
       min_joints: 5
       pose_distance_threshold: 0.3

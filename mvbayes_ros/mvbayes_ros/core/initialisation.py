@@ -9,6 +9,7 @@ the part affinity fields (dropping limbs of implausible length) and scores each 
 with Eq. 7 over all views.
 """
 from dataclasses import dataclass
+import functools
 import math
 
 import numpy as np
@@ -17,6 +18,7 @@ import torch
 from .cameras import CameraRig
 from .caps import strongest_rows
 from .clustering import flat_clusters
+from .fragment_joining import join_fragments
 from .generation import complete_with_template
 from .limb_graph import could_hold_person
 from .local_maxima import max_3x3, strongest_local_maxima  # noqa: F401 (max_3x3: API)
@@ -180,7 +182,8 @@ class PoseInitialiser:
                 local[rows] = np.arange(len(rows))
                 points = consolidate_joint(
                     points, local[generators], undistorted[rows], peaks[rows, 0].astype(int),
-                    projections, np.asarray(present, bool), self.config.reprojection_threshold_px)
+                    projections, np.asarray(present, bool), self.config.reprojection_threshold_px,
+                    self.config.exclusive_peaks)
             merged.append(self.cluster(points))
         return merged
 
@@ -227,7 +230,19 @@ class PoseInitialiser:
                 used_a.add(ia)
                 used_b.add(ib)
                 self._connect(people, owner, joints, ja, ia, jb, ib)
+        if cfg.join_fragments:
+            people = join_fragments(people, joints, functools.partial(self._connects, obs),
+                                    cfg.min_joints, cfg.fragment_join_distance)
         return [p for p in people if (p >= 0).sum() >= cfg.min_joints], joints
+
+    def _connects(self, obs: FrameObservation, limb: int, a: np.ndarray, b: np.ndarray):
+        """Assembly's connection test for one segment: its PAF support, or None if it fails."""
+        lo, hi = self.limb_range[limb]
+        if not lo <= np.linalg.norm(a - b) <= hi:
+            return None
+        score, _ = self.limb_paf_score(obs, limb, a[None], b[None])
+        score = float(score[0, 0])
+        return score if score >= self.config.paf_threshold else None
 
     def _connect(self, people, owner, joints, ja, ia, jb, ib):
         """Add limb (ja: ia)-(jb: ib) to the people found so far (OpenPose-style greedy).

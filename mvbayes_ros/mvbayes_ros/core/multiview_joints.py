@@ -82,10 +82,12 @@ def triangulate_views(projections: np.ndarray, uv: np.ndarray, used: np.ndarray)
 
 def consolidate_joint(points: np.ndarray, generators: np.ndarray, peak_uv: np.ndarray,
                       peak_cam: np.ndarray, projections: np.ndarray, present: np.ndarray,
-                      threshold_px: float) -> np.ndarray:
+                      threshold_px: float, drop_dominated: bool = False) -> np.ndarray:
     """Merge one joint's pairwise points (M, 4: xyz, weight) -> (K, 4), K <= M.
 
     generators (M, 2): the indices (into peak_uv / peak_cam) of the two peaks of each point.
+    `drop_dominated`: drop the two-view points that use a peak of a point seen by more
+    views (`dominated_groups`).
     """
     if len(points) <= 1:
         return points
@@ -120,4 +122,26 @@ def consolidate_joint(points: np.ndarray, generators: np.ndarray, peak_uv: np.nd
         for group in np.flatnonzero(single):
             members = np.flatnonzero(labels == group)
             xyz[group] = points[members[np.argmax(points[members, 3])], :3]
-    return np.hstack([xyz, weight[:, None]])
+    result = np.hstack([xyz, weight[:, None]])
+    if drop_dominated:
+        result = result[~dominated_groups(chosen, kept | (used & single[:, None]))]
+    return result
+
+
+def dominated_groups(chosen: np.ndarray, kept: np.ndarray) -> np.ndarray:
+    """(G,) bool: groups of two views that share a view's peak with a group of more views.
+
+    chosen (G, C): each group's peak per view; kept (G, C): the views it is triangulated
+    from. A detection is one person's joint: a two-view point that borrows a peak of a joint
+    three or more views agree on is a chance match along an epipolar line (or the same
+    joint, placed wrong by a stray peak in its other view); either way it is no second
+    joint. Points of more views are never dropped: two people's joints that meet in one view
+    (one peak for both) are each seen by their other views.
+    """
+    views = kept.sum(1)
+    cams = np.broadcast_to(np.arange(kept.shape[1]), kept.shape)
+    key = np.where(kept, cams * (chosen.max() + 1) + chosen, -1)
+    most = np.zeros(key.max() + 2, int)
+    np.maximum.at(most, key[kept] + 1, np.broadcast_to(views[:, None], kept.shape)[kept])
+    best_sharing = np.where(kept, most[key + 1], 0).max(1)
+    return (views == 2) & (best_sharing >= 3)

@@ -145,12 +145,24 @@ class TrackerConfig:
     person into fragments that limb assembly cannot join. Init only on Shelf: A1 85.96 ->
     97.95; off by default: with tracking it costs Shelf A3 and synthetic Campus a little
     (docs/initialisation.md)."""
+    exclusive_peaks: bool = False
+    """With multiview_joints: a two-view 3D joint that uses a peak of a joint three or more
+    views agree on is dropped (a detection is one person's joint; such a point is a chance
+    match along an epipolar line, core.multiview_joints.dominated_groups). Off: it stays, and
+    can take the person's limb (Shelf A1's nose in frames 434-437, init only)."""
     limbs_by_all_views: bool = False
     """Greedy limb assembly takes the limbs in the order of their Eq. 7 term over all views
     (off: of the mean of the best two views' PAF integrals, which then still decides
     whether a limb connects at all). A limb to a chance match of two views' peaks fits those
     two views as well as the person's own limb. Init only on Shelf, with multiview_joints:
     A1 97.95 -> 99.74; off by default (docs/initialisation.md)."""
+    join_fragments: bool = False
+    """Greedy limb assembly's fragments below min_joints (an arm whose shoulder took a second
+    3D point of the same joint) join the person they continue when the connecting limb
+    passes the PAF test and their shared joints lie within fragment_join_distance
+    (core.fragment_joining; off: they are dropped and g completes the limb)."""
+    fragment_join_distance: float = 0.2
+    """Metres within which a fragment's joint and the same joint of a person it joins lie."""
     paf_threshold: float = 0.5
     """Minimum PAF support (mean of the two best views' line integrals) to connect a limb."""
     min_joints: int = 5

@@ -155,6 +155,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'epipolar_threshold_px': (0.1, 1000.0),
     'reprojection_threshold_px': (0.1, 1000.0),
     'cluster_distance': (1e-3, 2.0),
+    'fragment_join_distance': (0.0, 1.0),
     'paf_threshold': (0.0, 1.0),
     'min_joints': (1, 14),
     'pose_distance_threshold': (0.0, 5.0),
