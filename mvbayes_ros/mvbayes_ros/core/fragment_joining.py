@@ -56,7 +56,7 @@ def join_fragments(people: List[np.ndarray], joints, connects: Connects, min_joi
 
 
 def _merge(person, fragment, joints, connects, max_distance):
-    """(merged person, support of its bridging limbs), or None if the fragment does not fit."""
+    """Return (merged person, its bridging limbs' support), or None if the fragment misfits."""
     own, theirs = person >= 0, fragment >= 0
     shared = np.flatnonzero(own & theirs)
     added = theirs & ~own
