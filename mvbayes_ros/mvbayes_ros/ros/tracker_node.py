@@ -42,6 +42,7 @@ from .markers import SkeletonMarkers
 from .node_common import (input_qos, load_part_network, resolve_calibration_path,  # noqa: F401
                           spin_node, StartupError, ThrottledWarnings)
 from .parameters import all_parameter_specs, build_params, camera_namespaces, declare_parameters
+from .poll_timer import AdaptivePoll
 from .stage_log import StageLog
 from .sync import ClockOffsetMonitor, StampSynchronizer
 from .tf_static import camera_frame_names, publish_static_transforms, static_transforms
@@ -53,6 +54,7 @@ NODE_NAME = 'mvbayes_tracker'
 SKELETONS_TOPIC = 'skeletons'
 MARKERS_TOPIC = 'markers'
 DIAGNOSTICS_TOPIC = '/diagnostics'
+IDLE_POLL_PERIOD_S = 0.25  # synchroniser poll while no message waits (ros.poll_timer)
 
 
 def select_cameras(rig: CameraRig, names: List[str]) -> CameraRig:
@@ -134,7 +136,10 @@ class TrackerNode(Node):
                     lambda msg, camera=camera: self._on_camera_info(camera, msg), qos))
         except InvalidTopicNameException as err:
             raise StartupError(f'invalid camera namespace: {err}') from err
-        self.create_timer(poll_period, self._on_poll_timer)
+        # Fast while messages wait for their frame; slow for the time-driven events otherwise.
+        self.sync_poll = AdaptivePoll(
+            self, self._on_poll_timer, poll_period,
+            min(IDLE_POLL_PERIOD_S, values['sync_camera_timeout'] / 4.0))
         self.diagnostics_timer = self.create_timer(values['diagnostics_period'],
                                                    self._publish_diagnostics)
         self.live_parameters = LiveParameters(
@@ -279,6 +284,7 @@ class TrackerNode(Node):
         self._handle_sync_events()
         for group in groups:
             self._track(group)
+        self.sync_poll.update(any(self.sync.pending().values()))
 
     def _track(self, group):
         fields = [group.messages[c][0] if c in group.messages else None
