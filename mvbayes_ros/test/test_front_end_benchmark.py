@@ -12,7 +12,8 @@ from pathlib import Path
 
 from mvbayes_ros.ros import part_fields_node
 from mvbayes_ros.ros.parameters import all_parameter_specs
-from mvbayes_ros.tools.front_end_benchmark import node_commands, variant
+from mvbayes_ros.tools.front_end_benchmark import (busy_cpu_ms_per_frame, cpu_bound_hz,
+                                                   node_commands, variant)
 import pytest
 
 CAMERAS = ['0', '1', '2']
@@ -64,3 +65,25 @@ def test_front_end_variants_are_checked():
     for bad in ('posenet', 'movenet:wide'):
         with pytest.raises(argparse.ArgumentTypeError):
             variant(bad)
+
+
+def test_split_layout_shares_the_cameras_between_two_part_fields_nodes():
+    names = ['0', '1', '2', '3', '4']
+    commands = node_commands('movenet', Path('m.onnx'), names, Path('c.json'), 1, True, 2)
+    assert list(commands) == ['part_fields', 'part_fields_2', 'tracker']
+    first, second = (_parameters(commands[n]) for n in ('part_fields', 'part_fields_2'))
+    assert first['cameras'] == "['0', '1', '2']" and second['cameras'] == "['3', '4']"
+    assert _parameters(commands['tracker'])['cameras'] == str(names)
+    # The second node runs under a name of its own (two of one name clash in the graph).
+    assert '__node:=mvbayes_part_fields_2' in commands['part_fields_2']
+    assert not any(item.startswith('__node') for item in commands['part_fields'])
+
+
+def test_busy_cpu_takes_out_the_idle_share_and_the_bound_counts_the_cores():
+    busy = busy_cpu_ms_per_frame({'a': 2.0, 'b': 1.0}, {'a': 0.05, 'b': 0.0}, wall_s=10.0,
+                                 frames=10)
+    assert busy == pytest.approx({'a': 150.0, 'b': 100.0})
+    assert cpu_bound_hz([150.0, 100.0], cores=2) == pytest.approx(1e3 / 150.0)
+    # Three processes on two cores: the sum bounds before the busiest does.
+    assert cpu_bound_hz([90.0, 90.0, 60.0], cores=2) == pytest.approx(2e3 / 240.0)
+    assert cpu_bound_hz([90.0, 90.0, 60.0], cores=4) == pytest.approx(1e3 / 90.0)

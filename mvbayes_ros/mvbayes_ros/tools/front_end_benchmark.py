@@ -16,18 +16,24 @@ Run as ``part_network_benchmark --compare`` (or this module). Images: a photo-bi
    keypoint distances to the 256 input (`keypoint_accuracy`).
 3. End to end, images in over DDS (Fast DDS large-data profile), skeletons out, the shipped
    tracker defaults but for the upper-body thresholds the billboards need (min_joints 4,
-   trigger_threshold 0.2, kill_threshold 0.1), in two layouts (``--layouts``):
+   trigger_threshold 0.2, kill_threshold 0.1), in three layouts (``--layouts``):
    ``single``, the tracker node in ``input_mode: images`` (front end and tracking in one
    process, one after the other); ``pipeline``, a part_fields node (images -> uint8 part
    fields) feeding the tracker node in its part_fields mode, two processes working at once,
-   so the rate is that of the slower one, not of the sum. ``--in-flight`` frames go out ahead
-   of the skeletons (2, default: a pipeline's stages overlap; 1: lock step, the latency of
-   the chain); ``--pin`` puts each process on a core of its own. Printed: frames per second
-   over ``--node-frames`` frames after a warm-up (wall clock), the median latency (images
-   sent -> skeletons back), each node process's CPU time per frame and, beside it, its share
-   of a core while idle (measured for IDLE_SECONDS before the clock starts), and the CPU
+   so the rate is that of the slower one, not of the sum; ``split``, two part_fields nodes
+   with half of the cameras each feeding the tracker node (three processes: on two cores
+   the 2D work then fills what tracking leaves of the second core). ``--in-flight`` frames
+   go out ahead of the skeletons (2, default: a pipeline's stages overlap; 1: lock step, the
+   latency of the chain); ``--pin`` puts each process on a core of its own. Printed: frames
+   per second over ``--node-frames`` frames after a warm-up (wall clock), the median latency
+   (images sent -> skeletons back), each node process's CPU time per frame and, beside it,
+   its share of a core while idle (measured for IDLE_SECONDS before the clock starts), and the CPU
    bound: 1000 / the busiest process's CPU ms per frame, the rate an idle machine with a
-   core per process would reach.
+   core per process would reach. At the slow rates of a loaded machine the idle share
+   inflates the CPU per frame (5% of a core at 1 Hz is 50 ms a frame), so each process's
+   *busy* CPU per frame (its CPU less its idle share of the wall time) is printed too, and
+   the busy bound: the rate at which the busiest process fills its core or all processes
+   fill the machine's cores (min(1000 / max, 1000 cores / sum)), on an idle machine.
 
 On a shared machine wall times follow the load (printed); CPU times per frame at 1 thread
 stay meaningful. The node runs are interleaved too (layout, front end, then cameras),
@@ -58,7 +64,8 @@ FRONT_ENDS = ('openpose', 'movenet', 'movenet:192')  # name[:input width]
 CAMERAS = (1, 3, 5)
 THREADS = (1, 2)
 NODE_CAMERAS = (3, 5)
-LAYOUTS = ('single', 'pipeline')
+LAYOUTS = ('single', 'pipeline', 'split')
+PRODUCERS = {'single': 0, 'pipeline': 1, 'split': 2}  # part_fields nodes per layout
 IDLE_SECONDS = 3.0  # how long the idle CPU share of the nodes is measured
 ACCURACY_VARIANTS = ('movenet', 'movenet:224', 'movenet:192', 'movenet:160')
 UPPER_BODY = ('tracker.min_joints:=4', 'tracker.trigger_threshold:=0.2',
@@ -170,13 +177,17 @@ def _front_end_parameters(front_end: str, model: Path, threads: int) -> List[str
 
 
 def node_commands(front_end: str, model: Path, camera_names: Sequence[str], calibration: Path,
-                  threads: int, pipelined: bool) -> Dict[str, List[str]]:
+                  threads: int, pipelined: bool, producers: int = 1) -> Dict[str, List[str]]:
     """Process name -> command line of the nodes under test.
 
-    The tracker node alone in image mode, or (pipelined) a part_fields node (images -> part
-    fields, uint8) feeding the tracker node in its part_fields mode.
+    The tracker node alone in image mode, or (pipelined) `producers` part_fields nodes
+    (images -> part fields, uint8; the cameras split between them in order) feeding the
+    tracker node in its part_fields mode.
     """
-    cameras = f"cameras:=[{', '.join(repr(c) for c in camera_names)}]"
+    def listed(names):
+        return f"cameras:=[{', '.join(repr(c) for c in names)}]"
+
+    cameras = listed(camera_names)
     name, width = split(front_end)
     tracker = [cameras, f'calibration_file:={calibration}', 'qos_reliability:=reliable',
                'qos_depth:=2', 'sync_camera_timeout:=30.0', f'num_threads:={threads}',
@@ -185,21 +196,29 @@ def node_commands(front_end: str, model: Path, camera_names: Sequence[str], cali
         tracker += ['input_mode:=images', f'part_network_input_width:={width}',
                     *_front_end_parameters(front_end, model, threads)]
         return {'tracker': _node_command('mvbayes_ros.ros.tracker_node', tracker)}
-    producer = [cameras, f'input_width:={width}', 'input_reliability:=reliable',
-                'input_depth:=2', 'encoding:=uint8',
-                *_front_end_parameters(front_end, model, threads)]
-    return {'part_fields': _node_command('mvbayes_ros.ros.part_fields_node', producer),
-            'tracker': _node_command('mvbayes_ros.ros.tracker_node', tracker)}
+    commands = {}
+    for k, share in enumerate(np.array_split(np.array(list(camera_names), object),
+                                             max(1, int(producers)))):
+        producer = [listed(share), f'input_width:={width}', 'input_reliability:=reliable',
+                    'input_depth:=2', 'encoding:=uint8',
+                    *_front_end_parameters(front_end, model, threads)]
+        name = 'part_fields' if k == 0 else f'part_fields_{k + 1}'
+        # Two nodes of one name would clash in the ROS graph: the later ones are renamed.
+        rename = [] if k == 0 else ['-r', f'__node:=mvbayes_part_fields_{k + 1}']
+        commands[name] = _node_command('mvbayes_ros.ros.part_fields_node', producer) + rename
+    commands['tracker'] = _node_command('mvbayes_ros.ros.tracker_node', tracker)
+    return commands
 
 
 def node_rate(front_end: str, model: Path, scene, frames: int, warmup: int, threads: int,
               workdir: Path, pipelined: bool = False, in_flight: int = 1,
-              pin: bool = False) -> dict:
+              pin: bool = False, producers: int = 1) -> dict:
     """Frames per second and CPU ms per frame of each node process, images in, skeletons out.
 
-    pipelined: the front end runs in a part_fields node of its own, the tracker node takes its
-    part fields. in_flight: frames sent ahead of the skeletons (1: lock step, the latency of
-    the whole chain; 2: a pipeline runs its stages at once, throughput = the slowest stage).
+    pipelined: the front end runs in `producers` part_fields nodes of their own, the tracker
+    node takes their part fields. in_flight: frames sent ahead of the skeletons (1: lock step,
+    the latency of the whole chain; 2: a pipeline runs its stages at once, throughput = the
+    slowest stage).
     pin: each node process on a core of its own (part_fields on CPU 0, tracker on CPU 1).
     """
     import rclpy
@@ -219,7 +238,7 @@ def node_rate(front_end: str, model: Path, scene, frames: int, warmup: int, thre
     env['PYTHONPATH'] = os.pathsep.join(
         p for p in [str(Path(__file__).resolve().parents[2]), env.get('PYTHONPATH', '')] if p)
     commands = node_commands(front_end, model, [c.name for c in rig.cameras], calibration,
-                             threads, pipelined)
+                             threads, pipelined, producers)
     cores = sorted(os.sched_getaffinity(0))
     processes = {}
     for k, (name, command) in enumerate(commands.items()):
@@ -304,7 +323,8 @@ def node_rate(front_end: str, model: Path, scene, frames: int, warmup: int, thre
         rclpy.shutdown(context=context)
     latency = statistics.median(answered[t] - sent_at[t] for t in stamps[warmup:])
     record = {'front_end': front_end, 'cameras': len(rig.cameras), 'threads': threads,
-              'pipelined': pipelined, 'in_flight': in_flight, 'pinned': pin,
+              'pipelined': pipelined, 'producers': producers if pipelined else 0,
+              'in_flight': in_flight, 'pinned': pin,
               'frames': frames, 'rate_hz': round(frames / wall, 2),
               'median_latency_ms': round(1e3 * latency, 1)}
     # CPU per frame is the whole CPU time of the process over the timed frames; its share of a
@@ -316,7 +336,25 @@ def node_rate(front_end: str, model: Path, scene, frames: int, warmup: int, thre
     record['node_cpu_ms_per_frame'] = round(1e3 * sum(cpu.values()) / frames, 1)
     # What the CPU time allows on an idle machine with one core per process: the busiest bounds.
     record['cpu_bound_hz'] = round(1e3 / max(record[f'{n}_cpu_ms_per_frame'] for n in cpu), 1)
+    busy = busy_cpu_ms_per_frame(cpu, idle, wall, frames)
+    for name, value in busy.items():
+        record[f'{name}_busy_cpu_ms_per_frame'] = round(value, 1)
+    cores = len(os.sched_getaffinity(0))
+    record['busy_cpu_bound_hz'] = round(cpu_bound_hz(busy.values(), cores), 1)
     return record
+
+
+def busy_cpu_ms_per_frame(cpu_s: Dict[str, float], idle_share: Dict[str, float], wall_s: float,
+                          frames: int) -> Dict[str, float]:
+    """Per process the CPU ms per frame less what it spends idle over the same wall time."""
+    return {name: max(0.0, 1e3 * (seconds - idle_share[name] * wall_s) / frames)
+            for name, seconds in cpu_s.items()}
+
+
+def cpu_bound_hz(cpu_ms_per_frame, cores: int) -> float:
+    """Rate an idle machine allows: no process beyond its core, all within `cores` cores."""
+    values = list(cpu_ms_per_frame)
+    return min(1e3 / max(values), 1e3 * min(cores, len(values)) / sum(values))
 
 
 def _idle_cpu_share(processes: Dict[str, subprocess.Popen], executor,
@@ -340,14 +378,15 @@ def variant(text: str) -> str:
 
 def format_node_record(record: dict, layout: str) -> str:
     """One printed line of a node_rate record."""
+    names = [key[:-len('_idle_cpu_percent')] for key in record
+             if key.endswith('_idle_cpu_percent')]
     cpu = ', '.join(f"{name} {record[f'{name}_cpu_ms_per_frame']:.0f} "
-                    f"(idle {record[f'{name}_idle_cpu_percent']:.0f}%)"
-                    for name in ('part_fields', 'tracker')
-                    if f'{name}_cpu_ms_per_frame' in record)
+                    f"(idle {record[f'{name}_idle_cpu_percent']:.0f}%, busy "
+                    f"{record[f'{name}_busy_cpu_ms_per_frame']:.0f})" for name in names)
     return (f"  {record['front_end']:11s} {record['cameras']} cameras {layout:8s}: "
             f"{record['rate_hz']:6.2f} Hz (median latency {record['median_latency_ms']:.0f} ms; "
-            f"CPU ms per frame {cpu}; CPU bound {record['cpu_bound_hz']:.1f} Hz; load "
-            f"{record['load_average']})")
+            f"CPU ms per frame {cpu}; CPU bound {record['cpu_bound_hz']:.1f} Hz, busy "
+            f"{record['busy_cpu_bound_hz']:.1f} Hz; load {record['load_average']})")
 
 
 def main(argv=None) -> int:
@@ -362,11 +401,15 @@ def main(argv=None) -> int:
     parser.add_argument('--front-ends', nargs='+', type=variant, default=list(FRONT_ENDS),
                         help='openpose or movenet, each optionally :input width')
     parser.add_argument('--no-node', action='store_true', help='front ends alone only')
+    parser.add_argument('--nodes-only', action='store_true',
+                        help='the node runs only (no front-end table, no keypoint accuracy)')
+    parser.add_argument('--node-cameras', nargs='+', type=int, default=list(NODE_CAMERAS),
+                        help='camera counts of the node runs')
     parser.add_argument('--node-front-ends', nargs='+', type=variant, default=None,
                         help='front ends of the node runs (default: --front-ends)')
     parser.add_argument('--layouts', nargs='+', choices=LAYOUTS, default=list(LAYOUTS),
                         help='single: the tracker node in image mode; pipeline: a part_fields '
-                        'node feeding the tracker node')
+                        'node feeding the tracker node; split: two part_fields nodes')
     parser.add_argument('--in-flight', type=int, default=2,
                         help='frames sent ahead of the skeletons (1: lock step)')
     parser.add_argument('--pin', action='store_true',
@@ -377,7 +420,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     width, _, height = args.image_size.lower().partition('x')
     image_size = (int(width), int(height))
-    node_cameras = NODE_CAMERAS
+    node_cameras = tuple(args.node_cameras)
     if args.quick:
         args.repeats, args.node_frames, node_cameras = 3, 15, (3,)
     try:
@@ -392,36 +435,40 @@ def main(argv=None) -> int:
           f'{image_size[1]}; medians of {args.repeats}, interleaved')
     scene = make_billboard_scene(num_cameras=max(CAMERAS), image_size=image_size,
                                  num_frames=max(args.node_frames + args.node_warmup, 2))
-    rows = time_front_ends({fe: models[fe] for fe in args.front_ends}, scene.images(0), CAMERAS,
-                           THREADS, args.repeats)
-    print('front end alone: ms per frame, wall (CPU)')
-    header = 'threads cameras ' + ''.join(f'{fe:>22s}' for fe in args.front_ends)
-    print(header)
-    for t in THREADS:
-        for c in CAMERAS:
-            cells = []
-            for fe in args.front_ends:
-                row = next(r for r in rows if (r['front_end'], r['threads'], r['cameras'])
-                           == (fe, t, c))
-                cells.append(f"{row['wall_ms']:9.1f} ({row['cpu_ms']:7.1f})")
-            print(f'{t:7d} {c:7d} ' + ''.join(f'{cell:>22s}' for cell in cells))
-    result = {'front_end': rows, 'node': [], 'load_average': os.getloadavg()[0],
+    result = {'front_end': [], 'node': [], 'load_average': os.getloadavg()[0],
               'image_size': image_size}
-    if any(split(fe)[0] == 'movenet' for fe in args.front_ends):
-        result['keypoints'] = keypoint_accuracy(ACCURACY_VARIANTS, ensure_movenet_model(),
-                                                scene, range(0, scene.num_frames, 7))
-        print('movenet keypoints by input size (image pixels; noses: projected ground truth, '
-              'within 15 px; all keypoints: distance to those of the 256 input):')
-        for row in result['keypoints']:
-            print(f"  {row['front_end']:11s} input {row['input'][0]}x{row['input'][1]}: noses "
-                  f"{row['noses_found']}/{row['noses_total']}, median error "
-                  f"{row['nose_error_px']} px; keypoints vs 256: median {row['vs_256_median_px']}"
-                  f" px, p95 {row['vs_256_p95_px']} px")
+    if not args.nodes_only:
+        rows = result['front_end'] = time_front_ends(
+            {fe: models[fe] for fe in args.front_ends}, scene.images(0), CAMERAS, THREADS,
+            args.repeats)
+        print('front end alone: ms per frame, wall (CPU)')
+        header = 'threads cameras ' + ''.join(f'{fe:>22s}' for fe in args.front_ends)
+        print(header)
+        for t in THREADS:
+            for c in CAMERAS:
+                cells = []
+                for fe in args.front_ends:
+                    row = next(r for r in rows if (r['front_end'], r['threads'], r['cameras'])
+                               == (fe, t, c))
+                    cells.append(f"{row['wall_ms']:9.1f} ({row['cpu_ms']:7.1f})")
+                print(f'{t:7d} {c:7d} ' + ''.join(f'{cell:>22s}' for cell in cells))
+        if any(split(fe)[0] == 'movenet' for fe in args.front_ends):
+            result['keypoints'] = keypoint_accuracy(ACCURACY_VARIANTS, ensure_movenet_model(),
+                                                    scene, range(0, scene.num_frames, 7))
+            print('movenet keypoints by input size (image pixels; noses: projected ground '
+                  'truth, within 15 px; all keypoints: distance to those of the 256 input):')
+            for row in result['keypoints']:
+                print(f"  {row['front_end']:11s} input {row['input'][0]}x{row['input'][1]}: "
+                      f"noses {row['noses_found']}/{row['noses_total']}, median error "
+                      f"{row['nose_error_px']} px; keypoints vs 256: median "
+                      f"{row['vs_256_median_px']} px, p95 {row['vs_256_p95_px']} px")
     if not args.no_node:
         print(f'nodes, images in, skeletons out, {args.node_frames} frames, '
               f'{args.in_flight} in flight, num_threads {args.node_threads}'
               f'{", pinned" if args.pin else ""}; CPU per frame (idle: the share of a core while '
-              'no images come); CPU bound: 1000 / CPU ms per frame of the busiest process):')
+              'no images come; busy: less that share of the wall time); CPU bound: 1000 / CPU '
+              'ms per frame of the busiest process; busy bound: min(1000 / max, 1000 cores / '
+              'sum) of the busy CPU ms):')
         with tempfile.TemporaryDirectory() as scratch:
             for _ in range(args.node_repeats):
                 for c in node_cameras:
@@ -431,8 +478,9 @@ def main(argv=None) -> int:
                         for layout in args.layouts:
                             record = node_rate(fe, models[fe], sub, args.node_frames,
                                                args.node_warmup, args.node_threads,
-                                               Path(scratch), layout == 'pipeline',
-                                               args.in_flight, args.pin)
+                                               Path(scratch), layout != 'single',
+                                               args.in_flight, args.pin,
+                                               PRODUCERS[layout])
                             record['load_average'] = round(os.getloadavg()[0], 1)
                             result['node'].append(record)
                             print(format_node_record(record, layout))
