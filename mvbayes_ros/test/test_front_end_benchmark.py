@@ -73,7 +73,10 @@ def test_split_layout_shares_the_cameras_between_two_part_fields_nodes():
     assert list(commands) == ['part_fields', 'part_fields_2', 'tracker']
     first, second = (_parameters(commands[n]) for n in ('part_fields', 'part_fields_2'))
     assert first['cameras'] == "['0', '1', '2']" and second['cameras'] == "['3', '4']"
-    assert _parameters(commands['tracker'])['cameras'] == str(names)
+    tracker = _parameters(commands['tracker'])
+    assert tracker['cameras'] == str(names)
+    # It waits for both nodes' fields: a partial frame would be tracked sooner and cheaper.
+    assert float(tracker['sync_max_delay']) >= 1.0
     # The second node runs under a name of its own (two of one name clash in the graph).
     assert '__node:=mvbayes_part_fields_2' in commands['part_fields_2']
     assert not any(item.startswith('__node') for item in commands['part_fields'])

@@ -67,6 +67,7 @@ NODE_CAMERAS = (3, 5)
 LAYOUTS = ('single', 'pipeline', 'split')
 PRODUCERS = {'single': 0, 'pipeline': 1, 'split': 2}  # part_fields nodes per layout
 IDLE_SECONDS = 3.0  # how long the idle CPU share of the nodes is measured
+FULL_FRAME_WAIT_S = 5.0  # the tracker's sync_max_delay: frames are tracked with every camera
 ACCURACY_VARIANTS = ('movenet', 'movenet:224', 'movenet:192', 'movenet:160')
 UPPER_BODY = ('tracker.min_joints:=4', 'tracker.trigger_threshold:=0.2',
               'tracker.kill_threshold:=0.1')
@@ -189,8 +190,12 @@ def node_commands(front_end: str, model: Path, camera_names: Sequence[str], cali
 
     cameras = listed(camera_names)
     name, width = split(front_end)
+    # The tracker waits for every camera (FULL_FRAME_WAIT_S): the part fields of two
+    # part_fields nodes come apart by more than the default sync_max_delay on a loaded machine,
+    # and partial frames would be tracked sooner and cheaper than the frames under test.
     tracker = [cameras, f'calibration_file:={calibration}', 'qos_reliability:=reliable',
-               'qos_depth:=2', 'sync_camera_timeout:=30.0', f'num_threads:={threads}',
+               'qos_depth:=2', 'sync_camera_timeout:=30.0',
+               f'sync_max_delay:={FULL_FRAME_WAIT_S}', f'num_threads:={threads}',
                'publish_markers:=false', *UPPER_BODY]
     if not pipelined:
         tracker += ['input_mode:=images', f'part_network_input_width:={width}',
