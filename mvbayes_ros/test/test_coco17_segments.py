@@ -6,11 +6,10 @@ limb_segments gathers all limbs' keypoint pairs at once; this checks it against 
 over limbs, people and pairs (the order matters: the PAF renderer sums overlapping bands in
 segment order), for every head map, with keypoints below the threshold left out.
 """
-import numpy as np
-import pytest
-
 from mvbayes_ros.data.head_map import HEAD_MAPS
 from mvbayes_ros.vision import coco17_fields
+import numpy as np
+import pytest
 
 
 def reference_segments(keypoints, min_score, head_map):
