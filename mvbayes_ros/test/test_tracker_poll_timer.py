@@ -27,8 +27,8 @@ MAX_DELAY_S = 0.1
 CAMERA_TIMEOUT_S = 0.4
 
 
-@pytest.fixture
-def node(tmp_path):
+def started(tmp_path, camera_timeout: float):
+    """Yield (node, executor, send(camera, frame), published skeleton messages)."""
     from mvbayes_ros.ros.tracker_node import TrackerNode
     rig = make_ring_rig(2, image_size=IMAGE_SIZE)
     scene = SyntheticScene(rig, SceneConfig(num_people=1, num_frames=3), seed=1)
@@ -45,7 +45,7 @@ def node(tmp_path):
         Parameter('pose_generator', value='gaussian'),
         Parameter('tracker.num_samples', value=50), Parameter('tracker.refine_samples', value=10),
         Parameter('publish_markers', value=False), Parameter('sync_max_delay', value=MAX_DELAY_S),
-        Parameter('sync_camera_timeout', value=CAMERA_TIMEOUT_S)])
+        Parameter('sync_camera_timeout', value=camera_timeout)])
     published = []
     node.skeleton_pub.publish = published.append
     executor = SingleThreadedExecutor(context=context)
@@ -63,6 +63,16 @@ def node(tmp_path):
     executor.shutdown()
     node.destroy_node()
     rclpy.shutdown(context=context)
+
+
+@pytest.fixture
+def node(tmp_path):
+    yield from started(tmp_path, CAMERA_TIMEOUT_S)
+
+
+@pytest.fixture
+def default_timeout_node(tmp_path):
+    yield from started(tmp_path, 1.0)  # sync_camera_timeout's default
 
 
 def spin(executor, seconds):
@@ -102,3 +112,9 @@ def test_silent_cameras_are_noticed_without_messages(node):
     assert node.sync.dead_cameras == ()
     spin(executor, 2.5 * CAMERA_TIMEOUT_S)  # only the slow timer runs now
     assert set(node.sync.dead_cameras) == set(node.camera_names)
+
+
+def test_idle_poll_ticks_well_within_the_listening_clocks_service_gap(default_timeout_node):
+    # A longer idle gap would count as the node being busy and slow the listening clock.
+    node, _, _, _ = default_timeout_node
+    assert node.sync_poll.idle.timer_period_ns * 1e-9 <= 0.5 * node.sync.max_service_gap

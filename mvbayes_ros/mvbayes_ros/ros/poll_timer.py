@@ -4,10 +4,12 @@
 
 The tracker node polls its stamp synchroniser so that partial frames become due without a
 message arriving (sync_max_delay). Polling every 25 ms all the time kept an idle tracker node
-at 4.6% of a core (0.9% without it; 5 cameras, loaded 2-core machine), which, at the 1 Hz a
+at 4.6% of a core (0.8-0.9% without it; 5 cameras, loaded 2-core machine), which, at the 1 Hz a
 loaded machine reaches, is 40 ms of CPU per frame that tracks nothing. With nothing queued no
 frame can become due; only the time-driven events (a camera silent for sync_camera_timeout, a
-quarantine announced) still need a clock, and the slow timer gives them one.
+quarantine announced) still need a clock, and the slow timer (10 Hz: idle 1.2-1.3%) gives them
+one. It must tick well within the synchroniser's max_service_gap, or its idle gaps would be
+taken for a busy node and slow the listening clock down.
 """
 
 

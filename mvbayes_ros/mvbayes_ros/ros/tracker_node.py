@@ -54,7 +54,9 @@ NODE_NAME = 'mvbayes_tracker'
 SKELETONS_TOPIC = 'skeletons'
 MARKERS_TOPIC = 'markers'
 DIAGNOSTICS_TOPIC = '/diagnostics'
-IDLE_POLL_PERIOD_S = 0.25  # synchroniser poll while no message waits (ros.poll_timer)
+# Synchroniser poll while no message waits (ros.poll_timer). Well below the listening
+# clock's max_service_gap (>= 0.25 s): longer idle gaps would count as the node being busy.
+IDLE_POLL_PERIOD_S = 0.1
 
 
 def select_cameras(rig: CameraRig, names: List[str]) -> CameraRig:
