@@ -69,7 +69,6 @@
       joint_std_wide: 0.1
       refine_wide_fraction: 0.2
       refine_samples_settled: 0
-      refine_certain_spread: 0.0
       seen_confidence: 0.3
       refine_prior_std: 0.2
       exclusion_radius: 0.25

@@ -32,23 +32,6 @@ def limb_bounds(tracks: List[Track], margin: float) -> Optional[np.ndarray]:
     return np.stack([track.limbs.bounds(margin) for track in tracks])
 
 
-def uncertain_joints(tracks: List[Track], certain_spread: float) -> Optional[np.ndarray]:
-    """(T, J) bool: the joints each track refines this frame, or None (all; off).
-
-    A joint is certain when two views saw it in the last frame and its samples' spread was
-    under `certain_spread` (m): its samples already sit on the evidence, and the forecast and
-    resampling keep them there; a joint the forecast spreads beyond it is refined again the
-    next frame. Tracks without a last frame (just started) refine every joint.
-    """
-    if certain_spread <= 0:
-        return None
-    refine = np.ones((len(tracks), NUM_JOINTS), bool)
-    for k, track in enumerate(tracks):
-        if track.seen_twice is not None and track.spread is not None:
-            refine[k] = ~(track.seen_twice & (track.spread < certain_spread))
-    return refine
-
-
 class JointRefinement:
     """The random search of Sec. 3.2 and its priors, for every sample of every track."""
 
@@ -91,14 +74,13 @@ class JointRefinement:
 
     def refine(self, obs: FrameObservation, samples: torch.Tensor,
                group_of_sample: torch.Tensor, limb_bounds: np.ndarray = None,
-               settled: np.ndarray = None, uncertain: np.ndarray = None) -> torch.Tensor:
+               settled: np.ndarray = None) -> torch.Tensor:
         """Return the refined samples (S, J, 3); consecutive chunks of N are one track each.
 
         `group_of_sample` (S,): the camera pair (index into obs.groups) scoring each sample;
         `limb_bounds` (T, L, 2) gives track k // num_samples's own limb lengths to the limb
         prior (None: the anatomical ranges); `settled` (T,) bool marks the tracks that try
-        only `settled_rows` (None: none does); `uncertain` (T, J) bool marks the joints each
-        track refines (None: all; `uncertain_joints`), the others keep their place.
+        only `settled_rows` (None: none does).
         """
         cfg = self.config
         if limb_bounds is not None:
@@ -120,16 +102,6 @@ class JointRefinement:
         lookups = {}
 
         def chunk_best(k):
-            if uncertain is None or uncertain[k // n].all():
-                return chunk_moves(k, None)
-            moves = torch.zeros_like(samples[k:k + n])
-            if uncertain[k // n].any():
-                joints = torch.as_tensor(np.flatnonzero(uncertain[k // n]), device=self.device)
-                moves[:, joints] = chunk_moves(k, joints)
-            return moves
-
-        def chunk_moves(k, joints):
-            """Best move (n, K, 3) of track k // n's `joints` (K,) (None: all J)."""
             few = rows is not None and bool(settled[k // n])
             offs = offsets[rows] if few else offsets
             prior = None if move_prior is None else (move_prior[:, rows] if few else move_prior)
@@ -139,29 +111,21 @@ class JointRefinement:
                    else k)
             if key not in lookups:
                 lookups[key] = pair_lookup(obs, offs, chunk_pairs, cfg.eps)
-            score = lookups[key](samples[k:k + n], joints)
+            score = lookups[key](samples[k:k + n])
             if self.limb_prior is not None:
                 bounds = None if limb_bounds is None else limb_bounds[k // n]
-                limb = self.limb_prior.log_prior(samples[k:k + n], offs, bounds)
-                score += limb if joints is None else limb.index_select(1, joints)
+                score += self.limb_prior.log_prior(samples[k:k + n], offs, bounds)
             if centres is not None:
                 others = torch.cat([centres[:k // n], centres[k // n + 1:]])
                 penalty = exclusion_penalty(samples[k:k + n], offs, others,
                                             cfg.exclusion_radius, cfg.exclusion_tolerance,
                                             cfg.exclusion_reach)
                 if penalty is not None:
-                    near, inside = penalty
-                    if joints is None:
-                        score[:, near] += inside.transpose(0, 1)
-                    else:
-                        position = torch.full((NUM_JOINTS,), -1, device=self.device)
-                        position[joints] = torch.arange(len(joints), device=self.device)
-                        kept = position[near] >= 0
-                        score[:, position[near][kept]] += inside[kept].transpose(0, 1)
+                    joints, inside = penalty
+                    score[:, joints] += inside.transpose(0, 1)
             if prior is not None:
-                score += prior if joints is None else prior.index_select(0, joints)
-            chosen = joint if joints is None else joints[None]
-            return offs[score.argmax(2), chosen]                   # (n, K, 3)
+                score += prior
+            return offs[score.argmax(2), joint]                    # (n, J, 3)
 
         return samples + torch.cat([chunk_best(k) for k in range(0, s, n)])
 
@@ -179,10 +143,7 @@ def pair_log_confidence(obs: FrameObservation, samples, offsets, pairs, eps: flo
 def pair_lookup(obs: FrameObservation, offsets, pairs, eps: float):
     """Return a function samples (S, J, 3) -> (S, J, M), as pair_log_confidence computes."""
     if obs.rig.has_distortion:
-        def distorted(samples, joints=None):
-            score = pair_log_confidence_distorted(obs, samples, offsets, pairs, eps)
-            return score if joints is None else score.index_select(1, joints)
-        return distorted
+        return lambda samples: pair_log_confidence_distorted(obs, samples, offsets, pairs, eps)
     return PairLookup(obs, offsets, pairs)
 
 
@@ -214,34 +175,15 @@ class PairLookup:
              self.slots[used]] = torch.nonzero(used)[:, 1]
         rows = torch.arange(pairs.shape[0], device=pairs.device)
         joint = torch.arange(j, device=pairs.device)
-        self._pairs = pairs
-        self._ranks = (rank[pairs[:, 0], rows, None], rank[pairs[:, 1], rows, None])
-        self.first, self.second = self._rows(joint)
+        self.first = ((pairs[:, 0, None] * j + joint) * longest + rank[pairs[:, 0], rows, None])
+        self.second = ((pairs[:, 1, None] * j + joint) * longest + rank[pairs[:, 1], rows, None])
         self.distinct = pairs[:, 1] != pairs[:, 0]               # a singleton counts once
         self.all_distinct = bool(self.distinct.all())
         self.shape = (pairs.shape[0], j, m)
 
-    def _rows(self, joints: torch.Tensor):
-        """Rows of the grid_sample output for `joints` (K,): (S, K) in each pair's cameras."""
-        k, longest = len(joints), self.slots.shape[1]
-        position = torch.arange(k, device=joints.device)
-        return tuple((cameras[:, None] * k + position) * longest + rank
-                     for cameras, rank in zip(self._pairs.T, self._ranks))
-
-    def __call__(self, samples: torch.Tensor, joints: torch.Tensor = None) -> torch.Tensor:
-        """(S, J, 3) samples -> (S, J, M) summed log(confidence + eps) over the pair.
-
-        `joints` (K,) sorted joint indices: score only those -> (S, K, M) (None: all).
-        """
+    def __call__(self, samples: torch.Tensor) -> torch.Tensor:
+        """(S, J, 3) samples -> (S, J, M) summed log(confidence + eps) over the pair."""
         obs, slots, step = self.obs, self.slots, self.step
-        planes = obs.log_conf()
-        first_rows, second_rows, shape = self.first, self.second, self.shape
-        if joints is not None:
-            samples = samples.index_select(1, joints)
-            step = step.index_select(2, joints)
-            planes = planes.index_select(1, joints)
-            first_rows, second_rows = self._rows(joints)
-            shape = (shape[0], len(joints), shape[2])
         s, j, _ = samples.shape
         c, longest = slots.shape
         m = step.shape[-1]
@@ -258,18 +200,18 @@ class PairLookup:
         torch.mul(torch.add(base[0], step[0]), inv_z, out=grid[..., 0])
         torch.mul(torch.add(base[1], step[1]), inv_z, out=grid[..., 1])
         values = torch.nn.functional.grid_sample(
-            planes.reshape(c * j, 1, obs.height, obs.width),
+            obs.log_conf().reshape(c * j, 1, obs.height, obs.width),
             grid.reshape(c * j, 1, longest * m, 2), mode='bilinear', padding_mode='border',
             align_corners=True).reshape(c * j * longest, m)
         # Each sample reads its two rows (padding slots are never read); joints behind a
         # camera add nothing.
         behind = (base[2, ..., 0] <= 1e-6).reshape(-1)
-        first = values.index_select(0, first_rows.reshape(-1)).reshape(shape)
+        first = values.index_select(0, self.first.reshape(-1)).reshape(self.shape)
         if behind.any():
-            first.masked_fill_(behind[first_rows][..., None], 0.0)
-        second = values.index_select(0, second_rows.reshape(-1)).reshape(shape)
+            first.masked_fill_(behind[self.first][..., None], 0.0)
+        second = values.index_select(0, self.second.reshape(-1)).reshape(self.shape)
         if behind.any():
-            second.masked_fill_(behind[second_rows][..., None], 0.0)
+            second.masked_fill_(behind[self.second][..., None], 0.0)
         if not self.all_distinct:
             second.masked_fill_(~self.distinct[:, None, None], 0.0)
         return first.add_(second)

@@ -35,7 +35,7 @@ from .limb_proposals import propose_limbs
 from .observation import FrameObservation, TorchRig
 from .one_view import floor_depth
 from .proposals import propose_joints
-from .refinement import JointRefinement, limb_bounds, uncertain_joints
+from .refinement import JointRefinement, limb_bounds
 from .resampling import resample_per_pair
 from .scoring import estimate_tracks
 from .track import merge_duplicates, Track, TrackEstimate
@@ -145,9 +145,7 @@ class Tracker:
             # A track whose every joint two views saw last frame is settled: fewer candidates.
             settled = np.array([t.seen_twice is not None and bool(t.seen_twice.all())
                                 for t in self.tracks]) if cfg.refine_samples_settled else None
-            uncertain = uncertain_joints(self.tracks, cfg.refine_certain_spread)
-            samples = self.refinement.refine(obs, samples, group_of_sample, bounds, settled,
-                                             uncertain)
+            samples = self.refinement.refine(obs, samples, group_of_sample, bounds, settled)
         if timer:
             timer.lap('refine')
         if cfg.proposal_fraction > 0:

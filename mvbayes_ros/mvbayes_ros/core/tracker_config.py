@@ -50,11 +50,6 @@ class TrackerConfig:
     """Refinement candidates per joint for a settled track, one whose every joint two views saw
     in the last frame (0: off, every track gets refine_samples): a subset of the frame's
     candidates in the same narrow/wide proportion; work where the pose is uncertain."""
-    refine_certain_spread: float = 0.0
-    """A joint is certain when two views saw it in the last frame and its samples' spread
-    there was below this (m); certain joints skip this frame's refinement and follow the
-    forecast and resampling only (0: off, every joint is refined; work where it is
-    uncertain, docs/speed.md)."""
     seen_confidence: float = 0.3
     """Part confidence at an output joint from which a view counts as seeing it. The body
     velocity uses the torso joints two views saw; with none, the last velocity holds."""
@@ -244,8 +239,7 @@ class TrackerConfig:
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
                      'track_velocity', 'proposal_radius', 'frames_kept_one_view',
                      'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius',
-                     'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames',
-                     'refine_certain_spread'):
+                     'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if self.coverage_margin_px < 0:
