@@ -74,13 +74,14 @@ class JointRefinement:
 
     def refine(self, obs: FrameObservation, samples: torch.Tensor,
                group_of_sample: torch.Tensor, limb_bounds: np.ndarray = None,
-               settled: np.ndarray = None) -> torch.Tensor:
+               settled: np.ndarray = None, active: np.ndarray = None) -> torch.Tensor:
         """Return the refined samples (S, J, 3); consecutive chunks of N are one track each.
 
         `group_of_sample` (S,): the camera pair (index into obs.groups) scoring each sample;
         `limb_bounds` (T, L, 2) gives track k // num_samples's own limb lengths to the limb
         prior (None: the anatomical ranges); `settled` (T,) bool marks the tracks that try
-        only `settled_rows` (None: none does).
+        only `settled_rows` (None: none does); `active` (T,): each track's first rows that are
+        refined, the rest repeating them (`sample_count`; None: every row).
         """
         cfg = self.config
         if limb_bounds is not None:
@@ -102,22 +103,29 @@ class JointRefinement:
         lookups = {}
 
         def chunk_best(k):
+            if active is None or active[k // n] >= n:
+                return chunk_moves(k, n)
+            count = int(active[k // n])   # the other rows repeat the first ones
+            return chunk_moves(k, count)[torch.arange(n, device=self.device) % count]
+
+        def chunk_moves(k, count):
+            """Best moves (count, J, 3) of the first `count` samples of track k // n."""
             few = rows is not None and bool(settled[k // n])
             offs = offsets[rows] if few else offsets
             prior = None if move_prior is None else (move_prior[:, rows] if few else move_prior)
-            chunk_pairs = pairs[k:k + n]
+            chunk, chunk_pairs = samples[k:k + count], pairs[k:k + count]
             # Every track has the same pair pattern: one prepared lookup serves them all.
             key = (few, chunk_pairs.numpy().tobytes() if chunk_pairs.device.type == 'cpu'
                    else k)
             if key not in lookups:
                 lookups[key] = pair_lookup(obs, offs, chunk_pairs, cfg.eps)
-            score = lookups[key](samples[k:k + n])
+            score = lookups[key](chunk)
             if self.limb_prior is not None:
                 bounds = None if limb_bounds is None else limb_bounds[k // n]
-                score += self.limb_prior.log_prior(samples[k:k + n], offs, bounds)
+                score += self.limb_prior.log_prior(chunk, offs, bounds)
             if centres is not None:
                 others = torch.cat([centres[:k // n], centres[k // n + 1:]])
-                penalty = exclusion_penalty(samples[k:k + n], offs, others,
+                penalty = exclusion_penalty(chunk, offs, others,
                                             cfg.exclusion_radius, cfg.exclusion_tolerance,
                                             cfg.exclusion_reach)
                 if penalty is not None:

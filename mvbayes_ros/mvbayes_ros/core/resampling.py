@@ -5,10 +5,12 @@
 SUS is vectorised over many weight vectors at once: every track's every camera pair is one
 row, so the whole frame resamples in one call.
 """
+import numpy as np
 import torch
 
 from .coverage import shares
 from .observation import chunked, FrameObservation, LOOKUP_CHUNK_TRACKS
+from .sample_count import active_rows, tiling
 
 
 def split_evenly(total: int, parts: int) -> torch.Tensor:
@@ -53,7 +55,8 @@ def stochastic_universal_sampling(log_weights: torch.Tensor, counts: torch.Tenso
 
 def resample_per_pair(obs: FrameObservation, samples: torch.Tensor, state, num_tracks: int,
                       num_samples: int, generator: torch.Generator, resampling: bool = True,
-                      usable_groups: torch.Tensor = None):
+                      usable_groups: torch.Tensor = None, held: np.ndarray = None,
+                      drawn: np.ndarray = None):
     """Eq. 6-7 per camera pair and SUS of each pair's share, for all tracks at once.
 
     samples (T*N, J, 3), state (T*N, H) or None. Each camera pair of the frame gets an equal
@@ -63,21 +66,40 @@ def resample_per_pair(obs: FrameObservation, samples: torch.Tensor, state, num_t
     `resampling` off the samples keep their order and each pair a fixed share (ablation).
     `usable_groups` (T, G) bool (`coverage.covering_groups`): the pairs each track's samples
     are shared among (None: every pair, Eq. 6).
+
+    Fewer samples where a track is settled (`sample_count`): `held` (T,) are the active
+    samples each track holds (its first rows; None: all N), the only ones scored, and
+    `drawn` (T,) how many each draws (None: N); a track's other rows then repeat its drawn
+    ones (`sample_count.tiling`), and so does `group_of_sample`.
     """
     n, t = num_samples, num_tracks
     groups = len(obs.groups)
-    if usable_groups is None:
-        counts = split_evenly(n, groups).repeat(t)
-    else:
-        counts = shares(usable_groups, n).reshape(-1).cpu()
+    per_track = np.full(t, n) if drawn is None else np.asarray(drawn)
+    counts = torch.zeros((t, groups), dtype=torch.long)
+    for value in np.unique(per_track):     # one or two distinct counts
+        share = split_evenly(int(value), groups).repeat(t, 1) if usable_groups is None \
+            else shares(usable_groups, int(value)).cpu()
+        chosen = torch.as_tensor(per_track == value)
+        counts[chosen] = share[chosen]
+    counts = counts.reshape(-1)
     group_of_sample = torch.repeat_interleave(torch.arange(groups).repeat(t), counts)
     group_of_sample = group_of_sample.to(obs.device)
     if not resampling:
         return samples, state, group_of_sample
-    phi = chunked(obs.points_limb_scores, samples, LOOKUP_CHUNK_TRACKS * n, 1)  # (C, T*N, L)
-    log_w = obs.group_log_scores(phi).reshape(groups, t, n)     # (G, T, N)
-    log_w = log_w.permute(1, 0, 2).reshape(t * groups, n)
+    if held is None:
+        phi = chunked(obs.points_limb_scores, samples, LOOKUP_CHUNK_TRACKS * n, 1)  # (C, T*N, L)
+        log_w = obs.group_log_scores(phi)                            # (G, T*N)
+    else:   # score the active rows only; the repeats get no weight
+        rows = active_rows(held, n, obs.device)
+        phi = chunked(obs.points_limb_scores, samples[rows], LOOKUP_CHUNK_TRACKS * n, 1)
+        log_w = torch.full((groups, t * n), -float('inf'), device=obs.device)
+        log_w[:, rows] = obs.group_log_scores(phi)
+    log_w = log_w.reshape(groups, t, n).permute(1, 0, 2).reshape(t * groups, n)
     index = stochastic_universal_sampling(log_w, counts, generator)
-    offset = torch.repeat_interleave(torch.arange(t, device=obs.device) * n, n)
+    offset = torch.repeat_interleave(torch.arange(t, device=obs.device) * n,
+                                     torch.as_tensor(per_track, device=obs.device))
     index = index + offset
+    if drawn is not None:
+        tiles = tiling(per_track, n, obs.device)
+        index, group_of_sample = index[tiles], group_of_sample[tiles]
     return samples[index], (None if state is None else state[index]), group_of_sample

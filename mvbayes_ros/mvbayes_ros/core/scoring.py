@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from .observation import chunked, FrameObservation, LOOKUP_CHUNK_TRACKS
+from .sample_count import active_rows, held_counts
 from .skeleton import NUM_JOINTS
 from .track import TORSO, Track
 from .tracker_config import TrackerConfig
@@ -45,22 +46,30 @@ def estimate_tracks(obs: FrameObservation, tracks: List[Track], config: TrackerC
     by `estimate_weights`. On a noisy synthetic scene (3 people, 5 cameras) per-joint
     weights gave 1.3 cm mean joint error where per-pose weights gave 5.5 cm: one sample's
     bad limb no longer discounts its good joints. `focal` (C,): the cameras' focal lengths
-    in pixels, for the claim radius.
+    in pixels, for the claim radius. Tracks holding fewer active samples (`sample_count`)
+    are estimated from those, their repeats weighing nothing.
     """
     n, t = config.num_samples, len(tracks)
     samples = torch.stack([tr.samples for tr in tracks])          # (T, N, J, 3)
     flat = samples.reshape(t * n, NUM_JOINTS, 3)
+    held = held_counts(tracks, n)
+    rows = None if held is None else active_rows(held, n, flat.device)
+    scored = flat if rows is None else flat[rows]
     if config.estimate_weights == 'pose':
         def pose_scores(chunk):
             return obs.all_camera_log_scores(obs.points_limb_scores(chunk))
-        log_w = chunked(pose_scores, flat, LOOKUP_CHUNK_TRACKS * n, 0).reshape(t, n, 1)
+        log_w = chunked(pose_scores, scored, LOOKUP_CHUNK_TRACKS * n, 0)[:, None]
     else:
         # Per joint: product over the present cameras of (confidence + eps), so one bad
         # limb of a sample does not discount its good joints.
-        joint_conf = chunked(obs.points_joint_confidence, flat,
-                             LOOKUP_CHUNK_TRACKS * n, 1)          # (C, T*N, J)
-        log_w = (torch.log(joint_conf + config.eps) * obs.present_t[:, None, None])
-        log_w = log_w.sum(0).reshape(t, n, NUM_JOINTS)
+        joint_conf = chunked(obs.points_joint_confidence, scored,
+                             LOOKUP_CHUNK_TRACKS * n, 1)          # (C, rows, J)
+        log_w = (torch.log(joint_conf + config.eps) * obs.present_t[:, None, None]).sum(0)
+    if rows is not None:
+        full = torch.full((t * n, log_w.shape[1]), -float('inf'), device=flat.device)
+        full[rows] = log_w
+        log_w = full
+    log_w = log_w.reshape(t, n, -1)                               # (T, N, J or 1)
     weights = torch.softmax(log_w, dim=1).expand(t, n, NUM_JOINTS)   # (T, N, J)
     mean = (weights[..., None] * samples).sum(1)                 # (T, J, 3)
     offsets = samples - mean[:, None]                            # (T, N, J, 3)

@@ -66,6 +66,7 @@ class Track:
     floor_sum: float = 0.0        # sum of the lower ankle's heights, frames two views saw both
     floor_frames: int = 0         # frames counted in floor_sum
     seeing_views: np.ndarray = field(default=None)  # (C,) bool: views seeing min_joints joints
+    active_samples: int = 0       # the first rows of samples that count (sample_count); 0: all
 
     @classmethod
     def start(cls, track_id: int, samples, state, config: TrackerConfig) -> 'Track':
@@ -76,6 +77,7 @@ class Track:
     def restart(self, samples, state):
         """Re-seed the filter from new samples (a candidate), keeping identity and memory."""
         self.samples, self.state = samples, state
+        self.active_samples = 0
         self.frames_unobserved = self.frames_unseen = 0
 
     def coasting(self) -> bool:

@@ -37,6 +37,7 @@ from .one_view import floor_depth
 from .proposals import propose_joints
 from .refinement import JointRefinement, limb_bounds
 from .resampling import resample_per_pair
+from .sample_count import active_rows, drawn_counts, held_counts, retile, tiling
 from .scoring import estimate_tracks
 from .track import merge_duplicates, Track, TrackEstimate
 from .tracker_config import TrackerConfig
@@ -101,12 +102,15 @@ class Tracker:
             usable = covering_groups(obs, samples, len(self.tracks), cfg.num_samples,
                                      cfg.coverage_margin_px, cfg.coverage_min_fraction) \
                 if cfg.coverage_pairs else None
+            # Settled tracks draw fewer samples (sample_count): their other rows repeat them.
+            drawn = drawn_counts(self.tracks, cfg)
             samples, state, group_of_sample = resample_per_pair(
                 obs, samples, state, len(self.tracks), cfg.num_samples, self.rng,
-                cfg.resampling, usable)
+                cfg.resampling, usable, held_counts(self.tracks, cfg.num_samples), drawn)
             timer.lap('resample')
-            samples = self._refine(obs, samples, group_of_sample, timer)
-            self._store(samples, state)
+            samples = retile(self._refine(obs, samples, group_of_sample, timer, drawn),
+                             drawn, cfg.num_samples)
+            self._store(samples, state, drawn)
             self._estimate(obs, self.tracks)
             self._manage_tracks()
             timer.lap('estimate')
@@ -119,7 +123,9 @@ class Tracker:
         self.frame_count += 1
         self.last_stage_ms = timer.stages
         peaks = [len(v) for k, v in obs.derived.items() if k[0] == 'peaks']
-        self.last_counts = {'candidates': candidates, 'peaks': peaks[0] if peaks else 0}
+        active = [t.active_samples or cfg.num_samples for t in self.tracks]
+        self.last_counts = {'candidates': candidates, 'peaks': peaks[0] if peaks else 0,
+                            'samples': round(float(np.mean(active))) if active else 0}
         return [track.report(cfg) for track in self.tracks]
 
     def _predict(self):
@@ -127,7 +133,15 @@ class Tracker:
         samples = torch.cat([t.samples for t in self.tracks])
         states = [t.state for t in self.tracks]
         state = None if any(s is None for s in states) else torch.cat(states)
-        samples, state = self.motion.predict(samples, state)
+        held = held_counts(self.tracks, self.config.num_samples)
+        if held is None:
+            samples, state = self.motion.predict(samples, state)
+        else:   # forecast the active samples only, then repeat them (sample_count)
+            rows = active_rows(held, self.config.num_samples, self.device)
+            tiles = tiling(held, self.config.num_samples, self.device)
+            samples, state = self.motion.predict(samples[rows],
+                                                 None if state is None else state[rows])
+            samples, state = samples[tiles], None if state is None else state[tiles]
         if self.config.track_velocity > 0:
             velocity = np.stack([t.velocity if t.velocity is not None
                                  else np.zeros(3, np.float32) for t in self.tracks])
@@ -137,15 +151,19 @@ class Tracker:
                 velocity.repeat_interleave(n, dim=0)[:, None, :]
         return samples, state
 
-    def _refine(self, obs, samples, group_of_sample, timer=None):
-        """Random search, then detection proposals, then floor depth (each can be off)."""
+    def _refine(self, obs, samples, group_of_sample, timer=None, active=None):
+        """Random search, then detection proposals, then floor depth (each can be off).
+
+        `active` (T,): the samples of each track that refinement moves (None: all).
+        """
         cfg = self.config
         bounds = limb_bounds(self.tracks, cfg.own_limb_margin)
         if cfg.refinement:
             # A track whose every joint two views saw last frame is settled: fewer candidates.
             settled = np.array([t.seen_twice is not None and bool(t.seen_twice.all())
                                 for t in self.tracks]) if cfg.refine_samples_settled else None
-            samples = self.refinement.refine(obs, samples, group_of_sample, bounds, settled)
+            samples = self.refinement.refine(obs, samples, group_of_sample, bounds, settled,
+                                             active)
         if timer:
             timer.lap('refine')
         if cfg.proposal_fraction > 0:
@@ -162,10 +180,11 @@ class Tracker:
             samples = floor_depth(obs, samples, self.tracks, cfg, self.rig)
         return samples
 
-    def _store(self, samples, state):
+    def _store(self, samples, state, active=None):
         n = self.config.num_samples
         for k, track in enumerate(self.tracks):
             track.samples = samples[k * n:(k + 1) * n]
+            track.active_samples = 0 if active is None else int(active[k])
             track.state = None if state is None else state[k * n:(k + 1) * n]
 
     def _estimate(self, obs: FrameObservation, tracks: List[Track]):

@@ -50,6 +50,10 @@ class TrackerConfig:
     """Refinement candidates per joint for a settled track, one whose every joint two views saw
     in the last frame (0: off, every track gets refine_samples): a subset of the frame's
     candidates in the same narrow/wide proportion; work where the pose is uncertain."""
+    num_samples_settled: int = 0
+    """Samples per track in a frame in which every track is settled (two views saw its every
+    joint in the last frame); resampling draws this many instead of num_samples, and the
+    first unsettled track brings all back to num_samples (0: off; core/sample_count.py)."""
     seen_confidence: float = 0.3
     """Part confidence at an output joint from which a view counts as seeing it. The body
     velocity uses the torso joints two views saw; with none, the last velocity holds."""
@@ -244,6 +248,9 @@ class TrackerConfig:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if self.coverage_margin_px < 0:
             raise ValueError('TrackerConfig.coverage_margin_px must be >= 0')
+        if not 0 <= self.num_samples_settled <= self.num_samples:
+            raise ValueError('TrackerConfig.num_samples_settled must be in [0, num_samples] '
+                             '(0: off)')
         if self.refine_samples_settled < 0:
             raise ValueError('TrackerConfig.refine_samples_settled must be >= 0 (0: off)')
         if self.exclusion_reach < 0:

@@ -129,6 +129,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'joint_std_wide': (1e-4, 2.0),
     'refine_wide_fraction': (0.0, 1.0),
     'refine_samples_settled': (0, 1000),
+    'num_samples_settled': (0, 100000),
     'seen_confidence': (0.0, 1.0),
     'refine_prior_std': (0.0, 10.0),
     'exclusion_radius': (0.0, 2.0),

@@ -64,7 +64,7 @@ class StageTimings:
             values = [row['stages'].get(name, 0.0) for row in self.frames]
             stages[name] = dict(stats(values), share=float(np.sum(values)) / total)
         counts = {}
-        for key in ('tracks', 'candidates', 'peaks'):
+        for key in ('tracks', 'candidates', 'peaks', 'samples'):
             values = [row[key] for row in self.frames if key in row]
             if values:
                 counts[key] = {'mean': float(np.mean(values)), 'max': int(np.max(values))}
