@@ -79,7 +79,7 @@ def test_resampling_scores_only_the_active_rows_and_repeats_what_it_draws():
 
 def test_the_estimate_weighs_the_active_rows_only():
     tracker, obs, truth = _observation()
-    config = TrackerConfig(**{k: v for k, v in vars(tracker.config).items()})
+    config = tracker.config
     generator = torch.Generator().manual_seed(4)
     active = truth[0] + 0.03 * torch.randn((12, 14, 3), generator=generator)
     stale = truth[0] + torch.tensor([0.5, 0.0, 0.0])       # rows that must not count
