@@ -70,6 +70,7 @@
       refine_wide_fraction: 0.2
       refine_samples_settled: 0
       num_samples_settled: 0
+      settled_max_step: 0.0
       seen_confidence: 0.3
       refine_prior_std: 0.2
       exclusion_radius: 0.25

@@ -53,6 +53,13 @@ def test_settled_tracks_draw_fewer_and_off_draws_all():
     fresh = Track.start(2, None, None, config)        # no frame yet: not settled
     assert drawn_counts([seen, partly, fresh], config).tolist() == [20, 60, 60]
     assert drawn_counts([seen], TrackerConfig(num_samples=60)) is None
+    # With a speed limit, only a slow settled track draws fewer (no velocity yet: not slow).
+    slow_only = TrackerConfig(num_samples=60, num_samples_settled=20, settled_max_step=0.01)
+    assert drawn_counts([seen], slow_only).tolist() == [60]
+    seen.velocity = np.array([0.005, 0.0, 0.0], np.float32)
+    assert drawn_counts([seen], slow_only).tolist() == [20]
+    seen.velocity = np.array([0.02, 0.0, 0.0], np.float32)
+    assert drawn_counts([seen], slow_only).tolist() == [60]
     with pytest.raises(ValueError):
         TrackerConfig(num_samples=60, num_samples_settled=61)
 

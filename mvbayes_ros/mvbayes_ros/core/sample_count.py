@@ -29,6 +29,10 @@ def drawn_counts(tracks: Sequence[Track], config: TrackerConfig) -> Optional[np.
         return None
     settled = np.array([track.seen_twice is not None and bool(track.seen_twice.all())
                         for track in tracks], bool)
+    if config.settled_max_step > 0:   # and standing or slow: a walker keeps every sample
+        settled &= np.array([track.velocity is not None and
+                             float(np.linalg.norm(track.velocity)) < config.settled_max_step
+                             for track in tracks], bool)
     return np.where(settled, config.num_samples_settled, config.num_samples)
 
 

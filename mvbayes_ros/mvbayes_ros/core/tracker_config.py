@@ -51,9 +51,12 @@ class TrackerConfig:
     in the last frame (0: off, every track gets refine_samples): a subset of the frame's
     candidates in the same narrow/wide proportion; work where the pose is uncertain."""
     num_samples_settled: int = 0
-    """Samples per track in a frame in which every track is settled (two views saw its every
-    joint in the last frame); resampling draws this many instead of num_samples, and the
-    first unsettled track brings all back to num_samples (0: off; core/sample_count.py)."""
+    """Samples a settled track (two views saw its every joint in the last frame) draws in
+    resampling instead of num_samples; its other rows repeat them and the costly stages
+    skip the repeats (0: off; core/sample_count.py, docs/speed.md)."""
+    settled_max_step: float = 0.0
+    """With num_samples_settled: a track counts as settled only while its body velocity is
+    under this (m per frame): a walker's limbs need the forecast's full spread (0: any)."""
     seen_confidence: float = 0.3
     """Part confidence at an output joint from which a view counts as seeing it. The body
     velocity uses the torso joints two views saw; with none, the last velocity holds."""
@@ -243,7 +246,8 @@ class TrackerConfig:
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
                      'track_velocity', 'proposal_radius', 'frames_kept_one_view',
                      'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius',
-                     'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
+                     'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames',
+                     'settled_max_step'):
             if getattr(self, name) < 0:
                 raise ValueError(f'TrackerConfig.{name} must be >= 0 (0: off)')
         if self.coverage_margin_px < 0:

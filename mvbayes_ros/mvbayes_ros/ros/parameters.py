@@ -130,6 +130,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'refine_wide_fraction': (0.0, 1.0),
     'refine_samples_settled': (0, 1000),
     'num_samples_settled': (0, 100000),
+    'settled_max_step': (0.0, 1.0),
     'seen_confidence': (0.0, 1.0),
     'refine_prior_std': (0.0, 10.0),
     'exclusion_radius': (0.0, 2.0),
