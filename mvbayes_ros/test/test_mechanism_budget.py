@@ -128,3 +128,43 @@ def test_the_tool_keeps_each_run_in_its_own_row(tmp_path):
     assert budget.main(argv) == 0
     assert json.loads(record_path.read_text())['runs'] == record['runs']
     assert budget.main(argv[:-4] + ['--studio-frames', '5', '--json', str(record_path)]) == 2
+
+
+def test_a_row_switches_several_mechanisms_off_together():
+    rows = dict(budget.rows_of(None, [['exclusion prior', 'wide candidates']]))
+    # Alone, --off-together runs the shipped row and the joint row only, named in table order.
+    assert list(rows) == ['shipped', 'wide candidates + exclusion prior']
+    assert rows['wide candidates + exclusion prior'] == {'refine_wide_fraction': 0.0,
+                                                         'exclusion_radius': 0.0}
+    with_single = [n for n, _ in budget.rows_of(['proposals'], [['proposals', 'floor depth']])]
+    assert with_single == ['shipped', 'proposals', 'proposals + floor depth']
+    for bad in ([['proposals']], [['proposals', 'no such mechanism']]):
+        with pytest.raises(ValueError):
+            budget.rows_of(None, bad)
+    record = _record({('shipped', 'studio'): [0.90, 0.91],
+                      ('wide candidates', 'studio'): [0.90],
+                      ('wide candidates + exclusion prior', 'studio'): [0.95]})
+    table = {r['row']: r for r in budget.budget_rows(record, ['studio'])}
+    assert table['wide candidates + exclusion prior']['verdict'] == 'costs'
+    line = next(t for t in budget.markdown_table(record, ['studio']).splitlines()
+                if t.startswith('| wide candidates + exclusion prior |'))
+    assert '| refine_wide_fraction: 0, exclusion_radius: 0 |' in line
+
+
+def test_a_second_untuned_family_is_its_own_benchmark():
+    args = budget.build_parser().parse_args(
+        ['--family', 'entering_hidden', '--family-scenes', '1', '--family2', 'reaching_past',
+         '--family2-scenes', '2', '--family2-frames', '7'])
+    made = budget.make_benchmarks(args, ['family', 'family2'])
+    first, second = made['family'].settings(), made['family2'].settings()
+    assert (made['family'].key, first['family'], first['check_seeds']) == \
+        ('family', 'entering_hidden', [10])
+    assert (made['family2'].key, second['family'], second['frames']) == \
+        ('family2', 'reaching_past', 7)
+    # Both judge the verdict: a row that costs on the second family only costs overall.
+    record = _record({('shipped', 'family'): [0.90, 0.90], ('shipped', 'family2'): [0.80, 0.80],
+                      ('floor depth', 'family'): [0.90], ('floor depth', 'family2'): [0.90]})
+    row = budget.budget_rows(record, ['family', 'family2'])[1]
+    assert row['verdict'] == 'costs'
+    assert 'family2: family reaching_past' in budget.describe(
+        {'settings': {'family2': second}})

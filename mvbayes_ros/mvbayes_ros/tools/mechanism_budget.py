@@ -2,10 +2,12 @@
 # SPDX-License-Identifier: MIT
 """mechanism_budget: each mechanism beyond the paper, shipped against switched off.
 
-    mechanism_budget [--only NAME ...] [--benchmarks shelf,studio,family] [--seeds 2]
+    mechanism_budget [--only NAME ...] [--off-together NAME NAME ...]
+                     [--benchmarks shelf,studio,family,family2] [--seeds 2]
                      [--row-seeds 1] [--shelf-last-frame 450] [--studio-scenes 2]
                      [--studio-frames 150] [--family entering_hidden] [--family-scenes 2]
-                     [--family-frames 150] [--head-map nose_first] [--frame-cache DIR]
+                     [--family-frames 150] [--family2 reaching_past] [--family2-scenes 2]
+                     [--family2-frames 150] [--head-map nose_first] [--frame-cache DIR]
                      [--json docs/benchmarks/mechanism_budget.json] [--markdown PATH]
 
 Issue 20 item 5: a mechanism keeps its place only if it helps on Shelf 300-450, on the studio
@@ -19,7 +21,12 @@ rows). Each row runs on three benchmarks, with one torch thread:
 - studio: the studio family's CHECK_SEEDS (the first `--studio-scenes`, `--studio-frames`
   frames each) with real detection statistics (shelf_measured, ears and toes, as
   `studio_benchmark`), mean MOTA and person ID switches over the scenes; score: MOTA;
-- family: the same on a family nothing was tuned on (`--family`, its CHECK_SEEDS).
+- family: the same on a family nothing was tuned on (`--family`, its CHECK_SEEDS);
+- family2: the same on a second untuned family (`--family2`).
+
+`--off-together A B` adds a row with mechanisms A and B switched off at once (named 'A + B'):
+a verdict that changes once another mechanism is off shows there, and so does a proposed
+new default (every mechanism it switches off) against the shipped one.
 
 The shipped row runs with tracker seeds 0..`--seeds`-1, every other row with
 0..`--row-seeds`-1. The shipped score minus a row's (what switching the mechanism off loses)
@@ -70,8 +77,8 @@ MECHANISMS = (
     ('body velocity', {'track_velocity': 0.0}),
     ('coverage pairs', {'coverage_pairs': False}),
 )
-BENCHMARKS = ('shelf', 'studio', 'family')
-MIN_NOISE = {'shelf': 0.1, 'studio': 0.002, 'family': 0.002}
+BENCHMARKS = ('shelf', 'studio', 'family', 'family2')
+MIN_NOISE = {'shelf': 0.1, 'studio': 0.002, 'family': 0.002, 'family2': 0.002}
 """Smallest seed noise assumed per benchmark score (PCP points; MOTA): two seeds that happen
 to agree do not make every difference significant."""
 NOISE_FACTOR = 2.0
@@ -209,13 +216,38 @@ class FamilyBenchmark:
 
 # -- the record -------------------------------------------------------------------------------
 
-def rows_of(only: Optional[Sequence[str]] = None):
-    """(name, overrides) of the shipped row and the mechanisms (those named in `only`)."""
+JOINT = ' + '
+"""Joins the names of mechanisms switched off together into one row's name."""
+
+
+def row_overrides(name: str) -> dict:
+    """Return the overrides of a row: one mechanism's, or those of 'a + b' merged."""
+    known = dict(MECHANISMS)
+    parts = [] if name == SHIPPED else name.split(JOINT)
+    unknown = sorted(set(parts) - set(known))
+    if unknown:
+        raise ValueError(f'unknown mechanisms {unknown}; known: {", ".join(known)}')
+    merged = {}
+    for part in parts:
+        merged.update(known[part])
+    return merged
+
+
+def rows_of(only: Optional[Sequence[str]] = None,
+            together: Sequence[Sequence[str]] = ()):
+    """(name, overrides) of the shipped row, the mechanisms (those named in `only`, none
+    when only `together` is given) and the rows that switch several off at once."""
     names = [name for name, _ in MECHANISMS]
     unknown = sorted(set(only or ()) - set(names))
     if unknown:
         raise ValueError(f'unknown mechanisms {unknown}; known: {", ".join(names)}')
-    chosen = [(n, o) for n, o in MECHANISMS if not only or n in only]
+    chosen = [] if together and not only else \
+        [(n, o) for n, o in MECHANISMS if not only or n in only]
+    for group in together:
+        if len(set(group)) < 2 or set(group) - set(names):
+            raise ValueError(f'--off-together needs two known mechanisms or more, not {group}')
+        name = JOINT.join(n for n in names if n in group)       # the table's order
+        chosen.append((name, row_overrides(name)))
     return [(SHIPPED, {})] + chosen
 
 
@@ -287,7 +319,9 @@ def overall_verdict(verdicts: Sequence[Optional[str]]) -> str:
 
 def budget_rows(record: dict, benchmarks: Sequence[str]) -> List[dict]:
     """Return the table as data: per row the mean figures, deltas and verdicts."""
-    names = [SHIPPED] + [n for n, _ in MECHANISMS]
+    together = sorted({k.split('|')[0] for k in record['runs'] if JOINT in k.split('|')[0]},
+                      key=lambda n: (n.count(JOINT), n))
+    names = [SHIPPED] + [n for n, _ in MECHANISMS] + together
     rows = []
     for name in names:
         entry = {'row': name, 'benchmarks': {}}
@@ -317,7 +351,6 @@ def _cell(value, form):
 
 def markdown_table(record: dict, benchmarks: Sequence[str]) -> str:
     """Return the markdown table: figures per benchmark, shipped minus off, verdicts."""
-    overrides = dict(MECHANISMS)
     head = ['mechanism', 'off']
     for bench in benchmarks:
         figures = 'A1 / A3' if bench == 'shelf' else 'MOTA'
@@ -329,7 +362,7 @@ def markdown_table(record: dict, benchmarks: Sequence[str]) -> str:
     for row in budget_rows(record, benchmarks):
         name = row['row']
         off = ', '.join(f'{k}: {v:g}' if not isinstance(v, bool) else f'{k}: {str(v).lower()}'
-                        for k, v in overrides.get(name, {}).items()) or '-'
+                        for k, v in row_overrides(name).items()) or '-'
         cells = [name, off]
         for bench in benchmarks:
             f = row['benchmarks'][bench]
@@ -356,7 +389,7 @@ def describe(record: dict) -> str:
     if 'shelf' in s:
         parts.append(f'shelf: Shelf frames {s["shelf"]["frames"][0]}..{s["shelf"]["frames"][1]}'
                      f' in-process, A1 / A3 PCP, head map {s["shelf"]["head_map"]}')
-    for key in ('studio', 'family'):
+    for key in ('studio', 'family', 'family2'):
         if key in s:
             f = s[key]
             parts.append(f'{key}: family {f["family"]}, CHECK seeds {f["check_seeds"]}, '
@@ -374,7 +407,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--only', nargs='+', metavar='NAME', help='these mechanisms only')
     parser.add_argument('--list', action='store_true', help='list the mechanisms and exit')
     parser.add_argument('--benchmarks', default=','.join(BENCHMARKS),
-                        help='comma-separated, of shelf, studio, family (default all)')
+                        help='comma-separated, of shelf, studio, family, family2 '
+                             '(default all)')
     parser.add_argument('--seeds', type=int, default=2,
                         help='tracker seeds of the shipped row (>= 2: they give the noise)')
     parser.add_argument('--row-seeds', type=int, default=1,
@@ -386,6 +420,13 @@ def build_parser() -> argparse.ArgumentParser:
                         help='the family nothing was tuned on (its CHECK_SEEDS are run)')
     parser.add_argument('--family-scenes', type=int, default=2)
     parser.add_argument('--family-frames', type=int, default=150)
+    parser.add_argument('--family2', default='reaching_past',
+                        help='a second family nothing was tuned on (benchmark family2)')
+    parser.add_argument('--family2-scenes', type=int, default=2)
+    parser.add_argument('--family2-frames', type=int, default=150)
+    parser.add_argument('--off-together', nargs='+', action='append', default=[],
+                        metavar='NAME', help='one more row with these mechanisms switched off '
+                        'at once (repeatable; alone, without --only, no single rows)')
     parser.add_argument('--head-map', choices=HEAD_MAPS, default='nose_first')
     parser.add_argument('--frame-cache', metavar='DIR',
                         help='keep rendered synthetic frames here (removed at the end unless '
@@ -412,9 +453,12 @@ def make_benchmarks(args, names: Sequence[str]) -> Dict[str, object]:
         elif name == 'studio':
             made[name] = FamilyBenchmark('studio', 'studio', args.studio_scenes,
                                          args.studio_frames, args.head_map, cache)
-        else:
+        elif name == 'family':
             made[name] = FamilyBenchmark('family', args.family, args.family_scenes,
                                          args.family_frames, args.head_map, cache)
+        else:
+            made[name] = FamilyBenchmark('family2', args.family2, args.family2_scenes,
+                                         args.family2_frames, args.head_map, cache)
     return made
 
 
@@ -454,7 +498,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     markdown_path = Path(args.markdown) if args.markdown else json_path.with_suffix('.md')
     json_path.parent.mkdir(parents=True, exist_ok=True)
     try:
-        rows = rows_of(args.only)
+        rows = rows_of(args.only, args.off_together)
         if args.table_only:
             record = json.loads(json_path.read_text()) if json_path.exists() else \
                 {'settings': {}, 'runs': {}}
