@@ -71,11 +71,17 @@ def test_a_mechanism_pays_costs_or_is_neutral_against_the_shipped_seed_noise():
 
 def test_every_row_switches_a_mechanism_off_and_none_is_missing():
     defaults = {f.name: f.default for f in fields(TrackerConfig)}
+    assert set(budget.SWITCHED_OFF) <= set(dict(budget.MECHANISMS))
     for name, overrides in budget.MECHANISMS:
         assert overrides, name
+        on = budget.SWITCHED_OFF.get(name)
         for field, off in overrides.items():
-            assert defaults[field] != off, f'{name}: {field} is off by default already'
+            if on is None:
+                assert defaults[field] != off, f'{name}: {field} is off by default already'
+            else:           # switched off by default: its row switches it on
+                assert defaults[field] == off and on[field] != off, name
         TrackerConfig(**overrides)      # a valid configuration
+        TrackerConfig(**(on or {}))
     # Every 'setting' mutation of scripts/mutation_check.py beyond the paper is a row here,
     # with the same values: the two lists of mechanisms cannot drift apart.
     spec = importlib.util.spec_from_file_location('mutation_check',
@@ -168,3 +174,21 @@ def test_a_second_untuned_family_is_its_own_benchmark():
     assert row['verdict'] == 'costs'
     assert 'family2: family reaching_past' in budget.describe(
         {'settings': {'family2': second}})
+
+
+def test_a_mechanism_the_defaults_leave_off_is_measured_switched_on(monkeypatch):
+    monkeypatch.setattr(budget, 'SWITCHED_OFF', {'floor depth': {'floor_depth_gain': 0.5}})
+    rows = dict(budget.rows_of(['floor depth', 'proposals']))
+    assert rows == {'shipped': {}, 'proposals': {'proposal_fraction': 0.0},
+                    'floor depth (on)': {'floor_depth_gain': 0.5}}
+    # Switched on and better than the shipped (off) tracker: it pays, delta = on - off.
+    record = _record({('shipped', 'studio'): [0.90, 0.91], ('floor depth (on)', 'studio'): [0.95],
+                      ('proposals', 'studio'): [0.85],
+                      ('floor depth', 'studio'): [0.95]})        # an older record's off row
+    table = {r['row']: r for r in budget.budget_rows(record, ['studio'])}
+    on = table['floor depth (on)']['benchmarks']['studio']['vs_shipped']
+    assert on['delta'] == pytest.approx(0.95 - 0.905) and on['verdict'] == 'pays'
+    assert table['proposals']['benchmarks']['studio']['vs_shipped']['verdict'] == 'pays'
+    assert table['floor depth']['verdict'] == 'costs'
+    text = budget.markdown_table(record, ['studio'])
+    assert '| floor depth (on) | on: floor_depth_gain: 0.5 |' in text

@@ -77,6 +77,11 @@ MECHANISMS = (
     ('body velocity', {'track_velocity': 0.0}),
     ('coverage pairs', {'coverage_pairs': False}),
 )
+SWITCHED_OFF = {
+    # name: the values that switch on a mechanism the defaults leave off (its former default).
+    # Its row, '<name> (on)', runs with these; its delta is on minus shipped (= on - off).
+}
+ON = ' (on)'
 BENCHMARKS = ('shelf', 'studio', 'family', 'family2')
 MIN_NOISE = {'shelf': 0.1, 'studio': 0.002, 'family': 0.002, 'family2': 0.002}
 """Smallest seed noise assumed per benchmark score (PCP points; MOTA): two seeds that happen
@@ -222,6 +227,8 @@ JOINT = ' + '
 
 def row_overrides(name: str) -> dict:
     """Return the overrides of a row: one mechanism's, or those of 'a + b' merged."""
+    if name.endswith(ON) and name[:-len(ON)] in SWITCHED_OFF:
+        return dict(SWITCHED_OFF[name[:-len(ON)]])
     known = dict(MECHANISMS)
     parts = [] if name == SHIPPED else name.split(JOINT)
     unknown = sorted(set(parts) - set(known))
@@ -242,7 +249,8 @@ def rows_of(only: Optional[Sequence[str]] = None,
     if unknown:
         raise ValueError(f'unknown mechanisms {unknown}; known: {", ".join(names)}')
     chosen = [] if together and not only else \
-        [(n, o) for n, o in MECHANISMS if not only or n in only]
+        [(n + ON, SWITCHED_OFF[n]) if n in SWITCHED_OFF else (n, o)
+         for n, o in MECHANISMS if not only or n in only]
     for group in together:
         if len(set(group)) < 2 or set(group) - set(names):
             raise ValueError(f'--off-together needs two known mechanisms or more, not {group}')
@@ -290,15 +298,17 @@ def row_runs(record: dict, row: str, benchmark: str) -> List[dict]:
     return [v for _, v in sorted(found)]
 
 
-def verdict_on(shipped: List[dict], off: List[dict], benchmark: str) -> Optional[dict]:
-    """Shipped against off on one benchmark: delta (shipped - off), margin and verdict."""
+def verdict_on(shipped: List[dict], off: List[dict], benchmark: str,
+               switched_on: bool = False) -> Optional[dict]:
+    """Shipped against a row on one benchmark: delta (on - off: shipped - row, or row - shipped
+    for a row that switches on a mechanism the defaults leave off), margin and verdict."""
     if not shipped or not off:
         return None
     ship = np.array([r['score'] for r in shipped], float)
     cut = np.array([r['score'] for r in off], float)
     noise = max(float(ship.std(ddof=1)) if len(ship) > 1 else 0.0, MIN_NOISE[benchmark])
     margin = NOISE_FACTOR * noise * float(np.sqrt(1.0 / len(ship) + 1.0 / len(cut)))
-    delta = float(ship.mean() - cut.mean())
+    delta = float(ship.mean() - cut.mean()) * (-1.0 if switched_on else 1.0)
     verdict = 'pays' if delta > margin else 'costs' if delta < -margin else 'neutral'
     # The same output poses as the shipped run of the same seed: the mechanism never acted.
     identical = all(o.get('digest') is not None and o.get('digest') == s.get('digest')
@@ -321,7 +331,8 @@ def budget_rows(record: dict, benchmarks: Sequence[str]) -> List[dict]:
     """Return the table as data: per row the mean figures, deltas and verdicts."""
     together = sorted({k.split('|')[0] for k in record['runs'] if JOINT in k.split('|')[0]},
                       key=lambda n: (n.count(JOINT), n))
-    names = [SHIPPED] + [n for n, _ in MECHANISMS] + together
+    names = [SHIPPED] + [n + ON if n in SWITCHED_OFF else n for n, _ in MECHANISMS]
+    names += [n for n, _ in MECHANISMS if n in SWITCHED_OFF] + together    # older records
     rows = []
     for name in names:
         entry = {'row': name, 'benchmarks': {}}
@@ -334,7 +345,8 @@ def budget_rows(record: dict, benchmarks: Sequence[str]) -> List[dict]:
                        } if runs else {}
             figures['seeds'] = len(runs)
             if name != SHIPPED:
-                figures['vs_shipped'] = verdict_on(row_runs(record, SHIPPED, bench), runs, bench)
+                figures['vs_shipped'] = verdict_on(row_runs(record, SHIPPED, bench), runs, bench,
+                                                   name.endswith(ON))
             entry['benchmarks'][bench] = figures
         if name != SHIPPED:
             entry['verdict'] = overall_verdict(
@@ -356,13 +368,14 @@ def markdown_table(record: dict, benchmarks: Sequence[str]) -> str:
         figures = 'A1 / A3' if bench == 'shelf' else 'MOTA'
         counts = 'ids' if bench == 'shelf' else 'switches'
         head += [f'{bench} {figures} (seeds)', f'{bench} {counts}',
-                 f'{bench} shipped - off (margin)', bench]
+                 f'{bench} on - off (margin)', bench]
     head.append('verdict')
     lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * (len(head))]
     for row in budget_rows(record, benchmarks):
         name = row['row']
         off = ', '.join(f'{k}: {v:g}' if not isinstance(v, bool) else f'{k}: {str(v).lower()}'
                         for k, v in row_overrides(name).items()) or '-'
+        off = f'on: {off}' if name.endswith(ON) else off
         cells = [name, off]
         for bench in benchmarks:
             f = row['benchmarks'][bench]
