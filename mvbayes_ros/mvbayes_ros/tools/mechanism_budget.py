@@ -242,8 +242,11 @@ def row_overrides(name: str) -> dict:
 
 def rows_of(only: Optional[Sequence[str]] = None,
             together: Sequence[Sequence[str]] = ()):
-    """(name, overrides) of the shipped row, the mechanisms (those named in `only`, none
-    when only `together` is given) and the rows that switch several off at once."""
+    """Return (name, overrides) of the shipped row, the mechanisms and the joint rows.
+
+    The mechanisms are those named in `only` (all; none when only `together` is given); each
+    group of `together` is one row that switches its mechanisms off at once.
+    """
     names = [name for name, _ in MECHANISMS]
     unknown = sorted(set(only or ()) - set(names))
     if unknown:
@@ -300,8 +303,11 @@ def row_runs(record: dict, row: str, benchmark: str) -> List[dict]:
 
 def verdict_on(shipped: List[dict], off: List[dict], benchmark: str,
                switched_on: bool = False) -> Optional[dict]:
-    """Shipped against a row on one benchmark: delta (on - off: shipped - row, or row - shipped
-    for a row that switches on a mechanism the defaults leave off), margin and verdict."""
+    """Shipped against a row on one benchmark: delta (on - off), margin and verdict.
+
+    The delta is shipped - row, or row - shipped for a row that switches on a mechanism the
+    defaults leave off (`switched_on`).
+    """
     if not shipped or not off:
         return None
     ship = np.array([r['score'] for r in shipped], float)
