@@ -111,6 +111,8 @@ def test_the_tool_keeps_each_run_in_its_own_row(tmp_path):
         budget.run_key(row, bench, seed) for bench in ('shelf', 'studio')
         for row, seeds in (('shipped', 2), (rows[0], 1), (rows[1], 1)) for seed in range(seeds))
     assert not (tmp_path / 'frames').exists()      # the frame cache is removed at the end
+    # The record's command can be run again as written: a name of two words stays one.
+    assert "--only 'wide candidates' proposals --benchmarks" in record['commands'][0]
     shelf = budget.ShelfBenchmark(303, 'nose_first')
     studio = budget.FamilyBenchmark('studio', 'studio', 1, 4, 'nose_first')
     overrides = dict(budget.MECHANISMS)

@@ -47,6 +47,7 @@ from datetime import datetime, timezone
 import json
 from pathlib import Path
 import pickle
+import shlex
 import shutil
 import sys
 import time
@@ -494,8 +495,8 @@ def write_outputs(record: dict, json_path: Path, markdown_path: Path,
     run = '\n'.join(f'    {c}' for c in commands)
     markdown_path.write_text(
         '# Mechanism budget (issue 20 item 5)\n\nWritten by `mechanism_budget` '
-        '(tools/mechanism_budget.py); do not edit by hand. Shipped minus off above the margin: '
-        'the mechanism pays. The verdicts and their reading: docs/tracker.md, "The mechanism '
+        '(tools/mechanism_budget.py); do not edit by hand. On minus off above the margin: the '
+        'mechanism pays. The verdicts and their reading: docs/tracker.md, "The mechanism '
         f'budget".\n\n{describe(record)}\n\nRun as:\n\n{run}\n\n{table}\n')
     return table
 
@@ -527,7 +528,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             return 0
         made = make_benchmarks(args, benchmarks)
         record = load_record(json_path, {k: b.settings() for k, b in made.items()})
-        command = ' '.join(['mechanism_budget'] + list(sys.argv[1:] if argv is None else argv))
+        command = shlex.join(['mechanism_budget'] + list(sys.argv[1:] if argv is None else argv))
         if command not in record.setdefault('commands', []):
             record['commands'].append(command)
     except (ValueError, TypeError, OSError) as err:
