@@ -71,11 +71,17 @@ def test_a_mechanism_pays_costs_or_is_neutral_against_the_shipped_seed_noise():
 
 def test_every_row_switches_a_mechanism_off_and_none_is_missing():
     defaults = {f.name: f.default for f in fields(TrackerConfig)}
+    assert set(budget.SWITCHED_OFF) <= set(dict(budget.MECHANISMS))
     for name, overrides in budget.MECHANISMS:
         assert overrides, name
+        on = budget.SWITCHED_OFF.get(name)
         for field, off in overrides.items():
-            assert defaults[field] != off, f'{name}: {field} is off by default already'
+            if on is None:
+                assert defaults[field] != off, f'{name}: {field} is off by default already'
+            else:           # switched off by default: its row switches it on
+                assert defaults[field] == off and on[field] != off, name
         TrackerConfig(**overrides)      # a valid configuration
+        TrackerConfig(**(on or {}))
     # Every 'setting' mutation of scripts/mutation_check.py beyond the paper is a row here,
     # with the same values: the two lists of mechanisms cannot drift apart.
     spec = importlib.util.spec_from_file_location('mutation_check',
@@ -105,6 +111,8 @@ def test_the_tool_keeps_each_run_in_its_own_row(tmp_path):
         budget.run_key(row, bench, seed) for bench in ('shelf', 'studio')
         for row, seeds in (('shipped', 2), (rows[0], 1), (rows[1], 1)) for seed in range(seeds))
     assert not (tmp_path / 'frames').exists()      # the frame cache is removed at the end
+    # The record's command can be run again as written: a name of two words stays one.
+    assert "--only 'wide candidates' proposals --benchmarks" in record['commands'][0]
     shelf = budget.ShelfBenchmark(303, 'nose_first')
     studio = budget.FamilyBenchmark('studio', 'studio', 1, 4, 'nose_first')
     overrides = dict(budget.MECHANISMS)
@@ -128,3 +136,61 @@ def test_the_tool_keeps_each_run_in_its_own_row(tmp_path):
     assert budget.main(argv) == 0
     assert json.loads(record_path.read_text())['runs'] == record['runs']
     assert budget.main(argv[:-4] + ['--studio-frames', '5', '--json', str(record_path)]) == 2
+
+
+def test_a_row_switches_several_mechanisms_off_together():
+    rows = dict(budget.rows_of(None, [['exclusion prior', 'wide candidates']]))
+    # Alone, --off-together runs the shipped row and the joint row only, named in table order.
+    assert list(rows) == ['shipped', 'wide candidates + exclusion prior']
+    assert rows['wide candidates + exclusion prior'] == {'refine_wide_fraction': 0.0,
+                                                         'exclusion_radius': 0.0}
+    with_single = [n for n, _ in budget.rows_of(['proposals'], [['proposals', 'floor depth']])]
+    assert with_single == ['shipped', 'proposals', 'proposals + floor depth']
+    for bad in ([['proposals']], [['proposals', 'no such mechanism']]):
+        with pytest.raises(ValueError):
+            budget.rows_of(None, bad)
+    record = _record({('shipped', 'studio'): [0.90, 0.91],
+                      ('wide candidates', 'studio'): [0.90],
+                      ('wide candidates + exclusion prior', 'studio'): [0.95]})
+    table = {r['row']: r for r in budget.budget_rows(record, ['studio'])}
+    assert table['wide candidates + exclusion prior']['verdict'] == 'costs'
+    line = next(t for t in budget.markdown_table(record, ['studio']).splitlines()
+                if t.startswith('| wide candidates + exclusion prior |'))
+    assert '| refine_wide_fraction: 0, exclusion_radius: 0 |' in line
+
+
+def test_a_second_untuned_family_is_its_own_benchmark():
+    args = budget.build_parser().parse_args(
+        ['--family', 'entering_hidden', '--family-scenes', '1', '--family2', 'reaching_past',
+         '--family2-scenes', '2', '--family2-frames', '7'])
+    made = budget.make_benchmarks(args, ['family', 'family2'])
+    first, second = made['family'].settings(), made['family2'].settings()
+    assert (made['family'].key, first['family'], first['check_seeds']) == \
+        ('family', 'entering_hidden', [10])
+    assert (made['family2'].key, second['family'], second['frames']) == \
+        ('family2', 'reaching_past', 7)
+    # Both judge the verdict: a row that costs on the second family only costs overall.
+    record = _record({('shipped', 'family'): [0.90, 0.90], ('shipped', 'family2'): [0.80, 0.80],
+                      ('floor depth', 'family'): [0.90], ('floor depth', 'family2'): [0.90]})
+    row = budget.budget_rows(record, ['family', 'family2'])[1]
+    assert row['verdict'] == 'costs'
+    assert 'family2: family reaching_past' in budget.describe(
+        {'settings': {'family2': second}})
+
+
+def test_a_mechanism_the_defaults_leave_off_is_measured_switched_on(monkeypatch):
+    monkeypatch.setattr(budget, 'SWITCHED_OFF', {'floor depth': {'floor_depth_gain': 0.5}})
+    rows = dict(budget.rows_of(['floor depth', 'proposals']))
+    assert rows == {'shipped': {}, 'proposals': {'proposal_fraction': 0.0},
+                    'floor depth (on)': {'floor_depth_gain': 0.5}}
+    # Switched on and better than the shipped (off) tracker: it pays, delta = on - off.
+    record = _record({('shipped', 'studio'): [0.90, 0.91], ('floor depth (on)', 'studio'): [0.95],
+                      ('proposals', 'studio'): [0.85],
+                      ('floor depth', 'studio'): [0.95]})        # an older record's off row
+    table = {r['row']: r for r in budget.budget_rows(record, ['studio'])}
+    on = table['floor depth (on)']['benchmarks']['studio']['vs_shipped']
+    assert on['delta'] == pytest.approx(0.95 - 0.905) and on['verdict'] == 'pays'
+    assert table['proposals']['benchmarks']['studio']['vs_shipped']['verdict'] == 'pays'
+    assert table['floor depth']['verdict'] == 'costs'
+    text = budget.markdown_table(record, ['studio'])
+    assert '| floor depth (on) | on: floor_depth_gain: 0.5 |' in text
