@@ -71,6 +71,7 @@
       refine_samples_settled: 0
       seen_confidence: 0.3
       refine_prior_std: 0.2
+      refine_depth_prior_std: 0.0
       exclusion_radius: 0.25
       exclusion_tolerance: 0.03
       exclusion_reach: 0.5

@@ -19,6 +19,7 @@ import numpy as np
 import torch
 
 from .body_prior import exclusion_penalty, LimbLengthPrior
+from .line_of_sight import depth_log_prior
 from .observation import FrameObservation
 from .skeleton import NUM_JOINTS
 from .track import Track
@@ -74,13 +75,14 @@ class JointRefinement:
 
     def refine(self, obs: FrameObservation, samples: torch.Tensor,
                group_of_sample: torch.Tensor, limb_bounds: np.ndarray = None,
-               settled: np.ndarray = None) -> torch.Tensor:
+               settled: np.ndarray = None, depth_axes: torch.Tensor = None) -> torch.Tensor:
         """Return the refined samples (S, J, 3); consecutive chunks of N are one track each.
 
         `group_of_sample` (S,): the camera pair (index into obs.groups) scoring each sample;
         `limb_bounds` (T, L, 2) gives track k // num_samples's own limb lengths to the limb
         prior (None: the anatomical ranges); `settled` (T,) bool marks the tracks that try
-        only `settled_rows` (None: none does).
+        only `settled_rows` (None: none does); `depth_axes` (T, J, 3) the lines of sight along
+        which moves take `refine_depth_prior_std` (line_of_sight; None: none).
         """
         cfg = self.config
         if limb_bounds is not None:
@@ -125,6 +127,9 @@ class JointRefinement:
                     score[:, joints] += inside.transpose(0, 1)
             if prior is not None:
                 score += prior
+            if depth_axes is not None:
+                score += depth_log_prior(offs, depth_axes[k // n], cfg.refine_depth_prior_std,
+                                         cfg.refine_prior_std)
             return offs[score.argmax(2), joint]                    # (n, J, 3)
 
         return samples + torch.cat([chunk_best(k) for k in range(0, s, n)])

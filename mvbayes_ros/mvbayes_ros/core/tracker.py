@@ -32,6 +32,7 @@ from .field_checks import reject_implausible
 from .fields import FrameFields
 from .initialisation import PoseInitialiser
 from .limb_proposals import propose_limbs
+from .line_of_sight import one_view_axes
 from .observation import FrameObservation, TorchRig
 from .one_view import floor_depth
 from .proposals import propose_joints
@@ -145,7 +146,10 @@ class Tracker:
             # A track whose every joint two views saw last frame is settled: fewer candidates.
             settled = np.array([t.seen_twice is not None and bool(t.seen_twice.all())
                                 for t in self.tracks]) if cfg.refine_samples_settled else None
-            samples = self.refinement.refine(obs, samples, group_of_sample, bounds, settled)
+            axes = one_view_axes(obs, samples, len(self.tracks), cfg.num_samples,
+                                 cfg.seen_confidence) if cfg.refine_depth_prior_std > 0 else None
+            samples = self.refinement.refine(obs, samples, group_of_sample, bounds, settled,
+                                             axes)
         if timer:
             timer.lap('refine')
         if cfg.proposal_fraction > 0:

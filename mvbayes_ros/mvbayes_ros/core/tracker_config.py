@@ -57,6 +57,10 @@ class TrackerConfig:
     """Std in metres of a Gaussian prior on a refinement move (0: none, the paper's search).
     Where evidence along a line of sight is flat (one view sees a joint), candidates tie and
     the search random-walks in depth; the prior keeps a joint where prediction put it."""
+    refine_depth_prior_std: float = 0.0
+    """Std in metres of the move prior along the line of sight of a joint exactly one view
+    sees (line_of_sight; 0: off, refine_prior_std in every direction). Sideways that view
+    says where the joint is; in depth only the priors do."""
     exclusion_radius: float = 0.25
     """Refinement penalises moving a joint closer than this (m) to the same joint of another
     track (0: off): in a crowd, joints hop onto a neighbour whose peaks support them."""
@@ -237,7 +241,7 @@ class TrackerConfig:
             if not getattr(self, name) > 0:
                 raise ValueError(f'TrackerConfig.{name} must be > 0')
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
-                     'track_velocity', 'proposal_radius', 'frames_kept_one_view',
+                     'refine_depth_prior_std', 'track_velocity', 'proposal_radius', 'frames_kept_one_view',
                      'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius',
                      'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
             if getattr(self, name) < 0:

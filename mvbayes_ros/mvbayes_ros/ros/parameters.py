@@ -131,6 +131,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'refine_samples_settled': (0, 1000),
     'seen_confidence': (0.0, 1.0),
     'refine_prior_std': (0.0, 10.0),
+    'refine_depth_prior_std': (0.0, 10.0),
     'exclusion_radius': (0.0, 2.0),
     'exclusion_tolerance': (1e-4, 1.0),
     'exclusion_reach': (0.0, 5.0),
