@@ -6,9 +6,10 @@ Refinement (Sec. 3.2) scores a joint's candidate moves by its sample's camera pa
 view sees the joint (the other views' maps are empty there: a spell, an occlusion), every
 candidate on that view's line of sight scores the same, and the search random-walks in depth;
 the isotropic move prior (`refine_prior_std`) slows the walk as much sideways, where the view
-does say where the joint is. On miscalibrated_three (tune seed 0) 86-92 % of the error of
-joints one view sees lay along that view's line of sight (median 10-15 cm in depth, 2-4 cm
-sideways; docs/tracker.md, "A tighter prior along the line of sight").
+does say where the joint is. On miscalibrated_three (tune seed 0, 100 frames), the joints one
+view saw and the tracker had more than 10 cm off were off along that view's line of sight
+(median 10-15 cm) and hardly sideways (median 1.5-4 cm; docs/tracker.md, "A tighter prior
+along the line of sight").
 
 So for such joints the component of a move along the line of sight gets its own, tighter
 Gaussian prior (`refine_depth_prior_std`): depth changes where a limb-length prior or the
