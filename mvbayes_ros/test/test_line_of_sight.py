@@ -67,8 +67,8 @@ def test_depth_log_prior_charges_moves_along_the_axis_only():
     axes = torch.zeros((14, 3))
     axes[:, 0] = 1.0
     prior = depth_log_prior(offsets, axes, 0.05, 0.2)  # (J, M)
-    assert torch.allclose(prior[:, 0], torch.zeros(14)) and torch.allclose(prior[:, 2],
-                                                                              torch.zeros(14))
+    assert torch.allclose(prior[:, 0], torch.zeros(14))
+    assert torch.allclose(prior[:, 2], torch.zeros(14))
     # Together with the move prior's -0.5 (0.1 / 0.2)^2, the along-axis move costs
     # -0.5 (0.1 / 0.05)^2.
     assert torch.allclose(prior[:, 1] - 0.5 * (0.1 / 0.2) ** 2, torch.full((14,), -2.0))

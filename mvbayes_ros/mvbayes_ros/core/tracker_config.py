@@ -241,7 +241,8 @@ class TrackerConfig:
             if not getattr(self, name) > 0:
                 raise ValueError(f'TrackerConfig.{name} must be > 0')
         for name in ('refine_prior_std', 'exclusion_radius', 'limb_length_tolerance',
-                     'refine_depth_prior_std', 'track_velocity', 'proposal_radius', 'frames_kept_one_view',
+                     'refine_depth_prior_std', 'track_velocity', 'proposal_radius',
+                     'frames_kept_one_view',
                      'reacquire_ray_distance', 'own_limb_margin', 'ray_proposal_radius',
                      'claim_radius', 'floor_depth_gain', 'one_view_confirmed_frames'):
             if getattr(self, name) < 0:
