@@ -60,19 +60,31 @@ class FrameFields:
         h = max(f.conf.shape[1] for f in given)
         w = max(f.conf.shape[2] for f in given)
         c = len(fields)
-        conf = np.zeros((c, NUM_JOINTS, h, w), np.float32)
-        paf = np.zeros((c, NUM_LIMBS, 2, h, w), np.float32)
+        # Uninitialised, then each cell written once (copy or zero): zero-filling the whole
+        # frame first cost a third of this copy (a Shelf frame is 17 MB of float32).
+        conf = np.empty((c, NUM_JOINTS, h, w), np.float32)
+        paf = np.empty((c, NUM_LIMBS, 2, h, w), np.float32)
         stride = np.ones(c)
         present = np.zeros(c, bool)
         for i, f in enumerate(fields):
             if f is None:
+                conf[i] = 0.0
+                paf[i] = 0.0
                 continue
             fh, fw = f.conf.shape[1:]
             conf[i, :, :fh, :fw] = f.conf
             paf[i, :, :, :fh, :fw] = f.paf
+            _zero_beyond(conf[i], fh, fw)
+            _zero_beyond(paf[i], fh, fw)
             stride[i] = f.stride
             present[i] = True
         return FrameFields(conf, paf, stride, present, stamp)
+
+
+def _zero_beyond(planes: np.ndarray, height: int, width: int):
+    """Zero the padding of (..., H, W) planes outside their top-left height x width."""
+    planes[..., height:, :] = 0.0
+    planes[..., :height, width:] = 0.0
 
 
 def encode_uint8(fields: PartFields):
