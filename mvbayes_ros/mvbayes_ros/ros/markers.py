@@ -101,13 +101,16 @@ class SkeletonMarkers:
             spheres = self._marker(header, JOINTS_NS, track_id, Marker.SPHERE_LIST)
             spheres.scale.x = spheres.scale.y = spheres.scale.z = self.joint_diameter
             spheres.color = color
-            spheres.points = [Point(x=x, y=y, z=z) for x, y, z in joints[valid].tolist()]
+            # Python floats and flags once: numpy indexing per limb cost more than the Points.
+            coords, shown_joint = joints.tolist(), valid.tolist()
+            spheres.points = [Point(x=x, y=y, z=z)
+                              for (x, y, z), ok in zip(coords, shown_joint) if ok]
             lines = self._marker(header, LIMBS_NS, track_id, Marker.LINE_LIST)
             lines.scale.x = self.limb_width
             lines.color = color
-            for a, b in LIMBS:
-                if valid[a] and valid[b]:
-                    lines.points += [Point(x=x, y=y, z=z) for x, y, z in joints[[a, b]].tolist()]
+            lines.points = [Point(x=x, y=y, z=z) for a, b in LIMBS
+                            if shown_joint[a] and shown_joint[b]
+                            for x, y, z in (coords[a], coords[b])]
             array.markers.append(spheres)
             if lines.points:
                 array.markers.append(lines)
