@@ -279,12 +279,12 @@ def tracked_skeleton_msg(estimate, confidence_threshold: float, root=None,
     skeleton.age = max(0, int(estimate.age))
     skeleton.frames_unobserved = max(0, int(estimate.frames_unobserved))
     # float32 field: keep the score finite and in range (a dying track may reach -inf).
-    skeleton.score = float(np.clip(np.nan_to_num(float(estimate.score), nan=FLOAT32_MIN),
-                                   FLOAT32_MIN, FLOAT32_MAX))
-    skeleton.joints = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in joints]
-    skeleton.position_std = [float(v) for v in std]
-    skeleton.joint_confidence = [float(v) for v in np.clip(np.nan_to_num(joint_conf), 0, 1)]
-    skeleton.joint_valid = [bool(v) for v in valid]
+    skeleton.score = _clip_scalar(estimate.score, FLOAT32_MIN, FLOAT32_MAX, nan=FLOAT32_MIN)
+    # tolist(): Python floats and bools in one call, not a numpy scalar per element.
+    skeleton.joints = [Point(x=x, y=y, z=z) for x, y, z in joints.tolist()]
+    skeleton.position_std = std.tolist()
+    skeleton.joint_confidence = np.clip(np.nan_to_num(joint_conf), 0, 1).tolist()
+    skeleton.joint_valid = valid.tolist()
     root = root_positions(joints[None])[0] if root is None else np.asarray(root, float)
     skeleton.root_position = Point(x=float(root[0]), y=float(root[1]), z=float(root[2]))
     skeleton.heading = float(heading)
@@ -294,8 +294,14 @@ def tracked_skeleton_msg(estimate, confidence_threshold: float, root=None,
     covariance = (np.full((NUM_JOINTS, 3, 3), math.nan) if covariance is None
                   else np.asarray(covariance, float).reshape(NUM_JOINTS, 3, 3))
     skeleton.position_covariance = covariance.astype(np.float32).ravel()
-    skeleton.confidence = float(np.clip(np.nan_to_num(confidence), 0.0, 1.0))
+    skeleton.confidence = _clip_scalar(confidence, 0.0, 1.0, nan=0.0)
     return skeleton
+
+
+def _clip_scalar(value, low: float, high: float, nan: float) -> float:
+    """`float(np.clip(np.nan_to_num(value, nan=nan), low, high))` without numpy's overhead."""
+    value = float(value)
+    return nan if math.isnan(value) else min(max(value, low), high)
 
 
 class FrameInterval:
