@@ -22,7 +22,7 @@ from typing import Dict, Optional, Tuple
 import numpy as np
 import torch
 
-from .local_maxima import cells_above, local_maxima
+from .local_maxima import cells_above, local_maxima, local_maxima_key
 
 MIN_STRIDE = 1.0
 """Image pixels per field cell at least: a field finer than the image holds nothing more."""
@@ -88,15 +88,19 @@ def field_geometry_problem(height, width, stride, image_size: Tuple[int, int],
                           f'{rows} x {cols} = ceil(h / s) x ceil(w / s))')
 
 
-def map_statistics(conf: torch.Tensor, threshold: float):
+def map_statistics(conf: torch.Tensor, threshold: float, keep: Optional[dict] = None):
     """Return per camera of (C, J, H, W) maps four (C,) statistics.
 
     The share of cells above threshold, the mean number of local maxima above threshold per
-    joint map, the value range (max - min) and the maximum.
+    joint map, the value range (max - min) and the maximum. `keep`: a dict that receives the
+    local maxima (`local_maxima_key(threshold)`), for peak finding on the same maps.
     """
     c, j = conf.shape[:2]
     above = cells_above(conf, threshold)
-    cam, joint, _, _ = local_maxima(conf, threshold, above)
+    maxima = local_maxima(conf, threshold, above)
+    if keep is not None:
+        keep[local_maxima_key(threshold)] = maxima
+    cam, joint = maxima[:2]
     peaks = torch.bincount(cam * j + joint, minlength=c * j).reshape(c, j).float()
     flat = conf.reshape(c, -1)
     high = flat.amax(1)
@@ -106,19 +110,21 @@ def map_statistics(conf: torch.Tensor, threshold: float):
 
 
 def implausible_cameras(conf, present, threshold: float, max_active_fraction: float,
-                        max_peaks_per_map: float) -> Dict[int, Tuple[str, str]]:
+                        max_peaks_per_map: float,
+                        keep: Optional[dict] = None) -> Dict[int, Tuple[str, str]]:
     """Return {camera: (reason, message)} for the present cameras whose maps no person makes.
 
     conf (C, J, H, W) tensor or array in [0, 1], present (C,) bool. Reasons: 'flat_fields'
     (every confidence the same, not all zero), 'noise_like_fields' (more local maxima above
     `threshold` per joint map, on average, than max_peaks_per_map; <= 0: no check),
     'saturated_fields' (a larger share of the cells above `threshold` than
-    max_active_fraction; >= 1: no check).
+    max_active_fraction; >= 1: no check). `keep`: see `map_statistics`.
     """
     conf = torch.as_tensor(conf)
     if conf.shape[0] == 0 or conf.numel() == 0:
         return {}
-    active, peaks, spread, high = (v.cpu().numpy() for v in map_statistics(conf, threshold))
+    active, peaks, spread, high = (v.cpu().numpy()
+                                   for v in map_statistics(conf, threshold, keep))
     found = {}
     for camera in np.flatnonzero(np.asarray(present, bool)):
         numbers = (f'{active[camera]:.3f} of the cells above {threshold:g}, '
@@ -154,15 +160,21 @@ def without_cameras(frame, cameras):
     return replace(frame, conf=conf, paf=paf, present=present)
 
 
-def reject_implausible(frame, config):
+def reject_implausible(frame, config, keep: Optional[dict] = None):
     """Return (frame without its implausible cameras, {camera: (reason, message)}).
 
     `config`: a TrackerConfig (field_checks, peak_threshold, field_max_active_fraction,
     field_max_peaks_per_map). The frame is returned as it is when every camera passes.
+    `keep`: a dict that receives the local maxima of the returned frame's maps above
+    peak_threshold (`local_maxima_key`), only when that frame is the one checked and its
+    maps are float32 (as the tracker's observation has them: the same comparisons).
     """
     if not config.field_checks:
         return frame, {}
+    checked = {}
     found = implausible_cameras(frame.conf, frame.present, config.peak_threshold,
                                 config.field_max_active_fraction,
-                                config.field_max_peaks_per_map)
+                                config.field_max_peaks_per_map, checked)
+    if keep is not None and not found and np.asarray(frame.conf).dtype == np.float32:
+        keep.update(checked)
     return without_cameras(frame, sorted(found)), found

@@ -21,7 +21,7 @@ from .clustering import flat_clusters
 from .fragment_joining import join_fragments
 from .generation import complete_with_template
 from .limb_graph import could_hold_person
-from .local_maxima import max_3x3, strongest_local_maxima  # noqa: F401 (max_3x3: API)
+from .local_maxima import local_maxima_key, max_3x3, strongest_local_maxima  # noqa: F401
 from .multiview_joints import consolidate_joint
 from .observation import FrameObservation
 from .pair_matches import match_peaks
@@ -38,15 +38,16 @@ class PoseCandidate:
 
 
 def find_peaks(conf: torch.Tensor, stride: torch.Tensor, threshold: float,
-               max_per_map: int = 0) -> np.ndarray:
+               max_per_map: int = 0, maxima=None) -> np.ndarray:
     """Local maxima above threshold of (C, J, H, W) maps -> rows [camera, joint, u, v, score].
 
     A 3x3 non-maximum suppression on the field grid, refined to sub-cell precision with the
     confidence-weighted centroid of the 3x3 neighbourhood; u, v in image pixels. At most
     `max_per_map` peaks per camera and joint (the strongest; 0: all): a saturated or noisy
-    map is all peaks, and everything downstream grows with their number.
+    map is all peaks, and everything downstream grows with their number. `maxima`: the
+    `local_maxima(conf, threshold)` found already (`frame_peaks`).
     """
-    cam, joint, row, col = strongest_local_maxima(conf, threshold, max_per_map)
+    cam, joint, row, col = strongest_local_maxima(conf, threshold, max_per_map, maxima)
     if len(cam) == 0:
         return np.zeros((0, 5))
     score = conf[cam, joint, row, col]
@@ -81,7 +82,8 @@ def frame_peaks(obs: FrameObservation, conf: torch.Tensor, threshold: float,
         return find_peaks(conf, obs.stride, threshold, max_per_map)
     key = ('peaks', float(threshold), int(max_per_map))
     if key not in obs.derived:
-        peaks = find_peaks(conf, obs.stride, threshold, max_per_map)
+        peaks = find_peaks(conf, obs.stride, threshold, max_per_map,
+                           obs.derived.get(local_maxima_key(threshold)))
         obs.derived[key] = peaks
     return obs.derived[key]
 

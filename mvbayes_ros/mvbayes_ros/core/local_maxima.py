@@ -70,10 +70,25 @@ def local_maxima(conf: torch.Tensor, threshold: float, above: torch.Tensor = Non
     return plane // j, plane % j, (index // w) % h, index % w
 
 
-def strongest_local_maxima(conf: torch.Tensor, threshold: float, max_per_map: int):
-    """`local_maxima`, at most `max_per_map` per (camera, joint) map (`caps.strongest_cells`)."""
+def local_maxima_key(threshold: float):
+    """Key of the local maxima above `threshold` of a frame's own maps in its per-frame cache.
+
+    The field checks find them first (`field_checks.reject_implausible`); peak finding on
+    the same maps and threshold takes them from there instead of searching again.
+    """
+    return ('local_maxima', float(threshold))
+
+
+def strongest_local_maxima(conf: torch.Tensor, threshold: float, max_per_map: int,
+                           maxima=None):
+    """`local_maxima`, at most `max_per_map` per (camera, joint) map (`caps.strongest_cells`).
+
+    `maxima`: `local_maxima(conf, threshold)` when the caller has them already.
+    """
     c, j, h, w = conf.shape
-    cam, joint, row, col = local_maxima(conf, threshold)
+    if maxima is None:
+        maxima = local_maxima(conf, threshold)
+    cam, joint, row, col = (v.to(conf.device) for v in maxima)
     if max_per_map <= 0 or max_per_map >= h * w or len(cam) == 0 or \
             int(torch.bincount(cam * j + joint, minlength=c * j).max()) <= max_per_map:
         return cam, joint, row, col

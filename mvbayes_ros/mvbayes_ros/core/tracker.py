@@ -92,9 +92,11 @@ class Tracker:
         self.ended_track_ids = []
         if not cfg.tracking:
             self.reset()
-        frame, self.rejected_cameras = reject_implausible(frame, cfg)
+        checked = {}    # the checks' local maxima, which peak finding then reuses
+        frame, self.rejected_cameras = reject_implausible(frame, cfg, checked)
         timer.lap('field_checks')
         obs = FrameObservation(frame, self.torch_rig, self.device, cfg.paf_samples, cfg.eps)
+        obs.derived.update(checked)
         timer.lap('observe')
         if self.tracks and frame.present.any():
             samples, state = self._predict()
