@@ -13,7 +13,7 @@ def _fields(rng, height, width, stride):
 
 
 def _reference(fields):
-    """The zero-filled stacking the frame must equal, bit for bit."""
+    """Stack with zero-filling first: what the frame must equal, bit for bit."""
     given = [f for f in fields if f is not None]
     h = max(f.conf.shape[1] for f in given)
     w = max(f.conf.shape[2] for f in given)

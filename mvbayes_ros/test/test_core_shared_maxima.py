@@ -7,8 +7,8 @@ from mvbayes_ros.core.local_maxima import local_maxima, local_maxima_key
 from mvbayes_ros.core.observation import FrameObservation, TorchRig
 from mvbayes_ros.core.tracker import TrackerConfig
 import numpy as np
-import torch
 from test_core_field_checks import _scene
+import torch
 
 CONFIG = TrackerConfig()
 KEY = local_maxima_key(CONFIG.peak_threshold)
