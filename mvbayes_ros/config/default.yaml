@@ -90,6 +90,8 @@
       limb_proposal_unseen_only: false
       claim_radius: 0.1
       floor_depth_gain: 0.3
+      one_view_forecast_depth: 1.0
+      one_view_forecast_scope: track
       floor_frames: 5
       min_ray_descent: 0.15
       max_floor_shift: 0.3

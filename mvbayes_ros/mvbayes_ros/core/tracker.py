@@ -30,6 +30,7 @@ from .cameras import CameraRig
 from .coverage import covering_groups
 from .field_checks import reject_implausible
 from .fields import FrameFields
+from .forecast_depth import damp_forecast_depth
 from .initialisation import PoseInitialiser
 from .limb_proposals import propose_limbs
 from .observation import FrameObservation, TorchRig
@@ -134,11 +135,13 @@ class Tracker:
         states = [t.state for t in self.tracks]
         state = None if any(s is None for s in states) else torch.cat(states)
         held = held_counts(self.tracks, self.config.num_samples)
+        before = samples
         if held is None:
             samples, state = self.motion.predict(samples, state)
         else:   # forecast the active samples only, then repeat them (sample_count)
             rows = active_rows(held, self.config.num_samples, self.device)
             tiles = tiling(held, self.config.num_samples, self.device)
+            before = samples[rows][tiles]
             samples, state = self.motion.predict(samples[rows],
                                                  None if state is None else state[rows])
             samples, state = samples[tiles], None if state is None else state[tiles]
@@ -149,6 +152,7 @@ class Tracker:
             n = self.config.num_samples
             samples = samples + self.config.track_velocity * \
                 velocity.repeat_interleave(n, dim=0)[:, None, :]
+        samples = damp_forecast_depth(before, samples, self.tracks, self.config, self.rig)
         return samples, state
 
     def _refine(self, obs, samples, group_of_sample, timer=None, active=None):

@@ -120,6 +120,13 @@ class TrackerConfig:
     along the line of sight of its lower ankle to where that ray meets the track's own floor
     height (learnt while two views saw its ankles) (0: off). People stand on the floor: in
     a one-view spell the standing foot's height is the only measure of depth."""
+    one_view_forecast_depth: float = 1.0
+    """Where one view alone sees a body, scale the motion forecast's step along that view's
+    line of sight by this (1: off; 0: no forecast in depth). One view cannot check depth, so
+    a forecast that walks in depth slides the body unchecked (`forecast_depth`)."""
+    one_view_forecast_scope: str = 'track'
+    """Which joints `one_view_forecast_depth` damps: 'track' every joint of a track no two
+    views see at the torso, 'joints' every joint two views did not see."""
     floor_frames: int = 5
     """Frames with both ankles seen by two views before a track trusts its floor height."""
     min_ray_descent: float = 0.15
@@ -272,6 +279,10 @@ class TrackerConfig:
             raise ValueError('TrackerConfig.refine_samples_settled must be >= 0 (0: off)')
         if self.exclusion_reach < 0:
             raise ValueError('TrackerConfig.exclusion_reach must be >= 0')
+        if not 0.0 <= self.one_view_forecast_depth <= 1.0:
+            raise ValueError('TrackerConfig.one_view_forecast_depth must be in [0, 1] (1: off)')
+        if self.one_view_forecast_scope not in ('track', 'joints'):
+            raise ValueError("TrackerConfig.one_view_forecast_scope must be 'track' or 'joints'")
         if not 0.0 <= self.min_ray_descent < 1.0:
             raise ValueError('TrackerConfig.min_ray_descent must be in [0, 1)')
         if not 0.0 <= self.coverage_min_fraction <= 1.0:

@@ -151,6 +151,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
     'claim_radius': (0.0, 2.0),
     'floor_depth_gain': (0.0, 1.0),
     'floor_frames': (1, 100000),
+    'one_view_forecast_depth': (0.0, 1.0),
     'min_ray_descent': (0.0, 0.99),
     'max_floor_shift': (1e-4, 5.0),
     'peak_threshold': (0.0, 1.0),
@@ -186,6 +187,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
 TRACKER_CHOICES: Dict[str, Tuple[str, ...]] = {
     'estimate_weights': ('joint', 'pose'),
     'cluster_linkage': ('ward', 'average', 'complete', 'single', 'centroid'),
+    'one_view_forecast_scope': ('track', 'joints'),
 }
 
 _SCALAR_TYPES = {bool: P.PARAMETER_BOOL, int: P.PARAMETER_INTEGER,
