@@ -88,3 +88,18 @@ def test_the_tracker_forecast_of_a_coasting_track_holds_its_depth():
         moved[scale] = float(step @ (sight / sight.norm())), float(step.norm())
     assert abs(moved[1.0][0]) > 0.002                         # the forecast walks in depth
     assert abs(moved[0.0][0]) < 1e-4
+
+
+def test_no_floor_scope_leaves_a_track_with_a_floor_height_to_floor_depth():
+    rig = make_ring_rig(4)
+    n = 5
+    before = torch.randn(n, NUM_JOINTS, 3) * 0.3 + torch.tensor([0.0, 0.0, 1.0])
+    after = before + torch.randn(n, NUM_JOINTS, 3) * 0.05
+    config = TrackerConfig(num_samples=n, one_view_forecast_depth=0.0,
+                           one_view_forecast_scope='no_floor')
+    young, floored = (_track(before, np.zeros(NUM_JOINTS, bool)) for _ in range(2))
+    floored.floor_frames = config.floor_frames
+    out = damp_forecast_depth(torch.cat([before, before]), torch.cat([after, after]),
+                              [young, floored], config, rig)
+    assert (out[:n] - after).norm(dim=-1).amin() > 1e-6       # no floor history: damped
+    assert torch.equal(out[n:], after)                        # floor depth holds this one

@@ -19,21 +19,25 @@ from .cameras import CameraRig
 from .track import Track
 from .tracker_config import TrackerConfig
 
-SCOPES = ('track', 'joints')
+SCOPES = ('track', 'joints', 'no_floor')
 
 
-def unobserved_depth_mask(tracks: List[Track], scope: str) -> Optional[np.ndarray]:
+def unobserved_depth_mask(tracks: List[Track], scope: str,
+                          floor_frames: int = 0) -> Optional[np.ndarray]:
     """(T, J) bool: the joints whose forecast depth one view cannot check, or None if none.
 
     scope 'track': every joint of a track that no two views see at the torso (coasting);
-    'joints': every joint two views did not see last frame.
+    'joints': every joint two views did not see last frame; 'no_floor': every joint of a
+    coasting track with fewer than `floor_frames` frames of floor height (floor depth cannot
+    hold it).
     """
     rows = []
     for track in tracks:
         if track.seen_twice is None:
             rows.append(None)
-        elif scope == 'track':
-            rows.append(np.full(track.seen_twice.shape, track.coasting()))
+        elif scope in ('track', 'no_floor'):
+            held = scope == 'no_floor' and track.floor_frames >= floor_frames
+            rows.append(np.full(track.seen_twice.shape, track.coasting() and not held))
         else:
             rows.append(~track.seen_twice)
     if all(r is None or not r.any() for r in rows):
@@ -53,7 +57,7 @@ def damp_forecast_depth(before: torch.Tensor, after: torch.Tensor, tracks: List[
     scale = config.one_view_forecast_depth
     if scale >= 1.0 or not tracks:
         return after
-    mask = unobserved_depth_mask(tracks, config.one_view_forecast_scope)
+    mask = unobserved_depth_mask(tracks, config.one_view_forecast_scope, config.floor_frames)
     if mask is None:
         return after
     n = config.num_samples

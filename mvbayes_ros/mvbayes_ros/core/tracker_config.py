@@ -126,7 +126,8 @@ class TrackerConfig:
     a forecast that walks in depth slides the body unchecked (`forecast_depth`)."""
     one_view_forecast_scope: str = 'track'
     """Which joints `one_view_forecast_depth` damps: 'track' every joint of a track no two
-    views see at the torso, 'joints' every joint two views did not see."""
+    views see at the torso, 'joints' every joint two views did not see, 'no_floor' as 'track'
+    but only tracks without `floor_frames` frames of floor height (floor depth holds those)."""
     floor_frames: int = 5
     """Frames with both ankles seen by two views before a track trusts its floor height."""
     min_ray_descent: float = 0.15
@@ -281,8 +282,9 @@ class TrackerConfig:
             raise ValueError('TrackerConfig.exclusion_reach must be >= 0')
         if not 0.0 <= self.one_view_forecast_depth <= 1.0:
             raise ValueError('TrackerConfig.one_view_forecast_depth must be in [0, 1] (1: off)')
-        if self.one_view_forecast_scope not in ('track', 'joints'):
-            raise ValueError("TrackerConfig.one_view_forecast_scope must be 'track' or 'joints'")
+        if self.one_view_forecast_scope not in ('track', 'joints', 'no_floor'):
+            raise ValueError('TrackerConfig.one_view_forecast_scope must be track, joints or '
+                             'no_floor')
         if not 0.0 <= self.min_ray_descent < 1.0:
             raise ValueError('TrackerConfig.min_ray_descent must be in [0, 1)')
         if not 0.0 <= self.coverage_min_fraction <= 1.0:

@@ -187,7 +187,7 @@ TRACKER_RANGES: Dict[str, Tuple[float, float]] = {
 TRACKER_CHOICES: Dict[str, Tuple[str, ...]] = {
     'estimate_weights': ('joint', 'pose'),
     'cluster_linkage': ('ward', 'average', 'complete', 'single', 'centroid'),
-    'one_view_forecast_scope': ('track', 'joints'),
+    'one_view_forecast_scope': ('track', 'joints', 'no_floor'),
 }
 
 _SCALAR_TYPES = {bool: P.PARAMETER_BOOL, int: P.PARAMETER_INTEGER,
