@@ -10,7 +10,7 @@ import torch
 
 from .coverage import shares
 from .observation import chunked, FrameObservation, LOOKUP_CHUNK_TRACKS
-from .sample_count import active_rows, tiling
+from .sample_count import active_rows, tiling, weigh_active_only
 
 
 def split_evenly(total: int, parts: int) -> torch.Tensor:
@@ -92,8 +92,7 @@ def resample_per_pair(obs: FrameObservation, samples: torch.Tensor, state, num_t
     else:   # score the active rows only; the repeats get no weight
         rows = active_rows(held, n, obs.device)
         phi = chunked(obs.points_limb_scores, samples[rows], LOOKUP_CHUNK_TRACKS * n, 1)
-        log_w = torch.full((groups, t * n), -float('inf'), device=obs.device)
-        log_w[:, rows] = obs.group_log_scores(phi)
+        log_w = weigh_active_only(obs.group_log_scores(phi), rows, t * n, 1)
     log_w = log_w.reshape(groups, t, n).permute(1, 0, 2).reshape(t * groups, n)
     index = stochastic_universal_sampling(log_w, counts, generator)
     offset = torch.repeat_interleave(torch.arange(t, device=obs.device) * n,

@@ -23,12 +23,17 @@ from .track import Track
 from .tracker_config import TrackerConfig
 
 
+def seen_whole(tracks: Sequence[Track]) -> np.ndarray:
+    """Return (T,) bool: the tracks whose every joint two views saw in the last frame."""
+    return np.array([track.seen_twice is not None and bool(track.seen_twice.all())
+                     for track in tracks], bool)
+
+
 def drawn_counts(tracks: Sequence[Track], config: TrackerConfig) -> Optional[np.ndarray]:
     """Return the (T,) samples each track draws in this frame's resampling (None: off)."""
     if config.num_samples_settled <= 0 or not config.resampling:
         return None
-    settled = np.array([track.seen_twice is not None and bool(track.seen_twice.all())
-                        for track in tracks], bool)
+    settled = seen_whole(tracks)
     if config.settled_max_step > 0:   # and standing or slow: a walker keeps every sample
         settled &= np.array([track.velocity is not None and
                              float(np.linalg.norm(track.velocity)) < config.settled_max_step
@@ -67,3 +72,14 @@ def retile(samples: torch.Tensor, counts: np.ndarray, num_samples: int) -> torch
         return samples
     return samples[active_rows(counts, num_samples, samples.device)[
         tiling(counts, num_samples, samples.device)]]
+
+
+def weigh_active_only(log_w: torch.Tensor, rows: torch.Tensor, total: int,
+                      dim: int) -> torch.Tensor:
+    """Return log weights over all `total` layout rows along `dim`, -inf for the repeats.
+
+    `log_w` holds the active rows' own, in the order of `rows`; the repeats so weigh nothing.
+    """
+    shape = list(log_w.shape)
+    shape[dim] = total
+    return log_w.new_full(shape, -float('inf')).index_copy_(dim, rows, log_w)

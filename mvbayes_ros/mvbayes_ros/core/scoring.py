@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from .observation import chunked, FrameObservation, LOOKUP_CHUNK_TRACKS
-from .sample_count import active_rows, held_counts
+from .sample_count import active_rows, held_counts, weigh_active_only
 from .skeleton import NUM_JOINTS
 from .track import TORSO, Track
 from .tracker_config import TrackerConfig
@@ -66,9 +66,7 @@ def estimate_tracks(obs: FrameObservation, tracks: List[Track], config: TrackerC
                              LOOKUP_CHUNK_TRACKS * n, 1)          # (C, rows, J)
         log_w = (torch.log(joint_conf + config.eps) * obs.present_t[:, None, None]).sum(0)
     if rows is not None:
-        full = torch.full((t * n, log_w.shape[1]), -float('inf'), device=flat.device)
-        full[rows] = log_w
-        log_w = full
+        log_w = weigh_active_only(log_w, rows, t * n, 0)
     log_w = log_w.reshape(t, n, -1)                               # (T, N, J or 1)
     weights = torch.softmax(log_w, dim=1).expand(t, n, NUM_JOINTS)   # (T, N, J)
     mean = (weights[..., None] * samples).sum(1)                 # (T, J, 3)

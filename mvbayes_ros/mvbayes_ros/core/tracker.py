@@ -38,7 +38,7 @@ from .one_view import floor_depth
 from .proposals import propose_joints
 from .refinement import JointRefinement, limb_bounds
 from .resampling import resample_per_pair
-from .sample_count import active_rows, drawn_counts, held_counts, retile, tiling
+from .sample_count import active_rows, drawn_counts, held_counts, retile, seen_whole, tiling
 from .scoring import estimate_tracks
 from .track import merge_duplicates, Track, TrackEstimate
 from .tracker_config import TrackerConfig
@@ -166,8 +166,7 @@ class Tracker:
         bounds = limb_bounds(self.tracks, cfg.own_limb_margin)
         if cfg.refinement:
             # A track whose every joint two views saw last frame is settled: fewer candidates.
-            settled = np.array([t.seen_twice is not None and bool(t.seen_twice.all())
-                                for t in self.tracks]) if cfg.refine_samples_settled else None
+            settled = seen_whole(self.tracks) if cfg.refine_samples_settled else None
             samples = self.refinement.refine(obs, samples, group_of_sample, bounds, settled,
                                              active)
         if timer:
