@@ -216,10 +216,7 @@ class PoseInitialiser:
             pa, pb = joints[ja], joints[jb]
             if len(pa) == 0 or len(pb) == 0:
                 continue
-            length = np.linalg.norm(pa[:, None, :3] - pb[None, :, :3], axis=-1)
-            lo, hi = self.limb_range[limb]
-            score, support = self.limb_paf_score(obs, limb, pa[:, :3], pb[:, :3])
-            score[(length < lo) | (length > hi)] = -1.0
+            score, support = self._limb_scores(obs, limb, pa[:, :3], pb[:, :3])
             support[score < cfg.paf_threshold] = -1.0
             order = np.argsort(-(support if cfg.limbs_by_all_views else score), axis=None)
             used_a, used_b = set(), set()
@@ -237,13 +234,20 @@ class PoseInitialiser:
                                     cfg.min_joints, cfg.fragment_join_distance)
         return [p for p in people if (p >= 0).sum() >= cfg.min_joints], joints
 
+    def _limb_scores(self, obs: FrameObservation, limb: int, pa: np.ndarray, pb: np.ndarray):
+        """PAF score and support of every segment pa (A, 3) x pb (B, 3), as limb_paf_score.
+
+        The score is -1 where the segment's length is implausible for the limb.
+        """
+        length = np.linalg.norm(pa[:, None] - pb[None], axis=-1)
+        lo, hi = self.limb_range[limb]
+        score, support = self.limb_paf_score(obs, limb, pa, pb)
+        score[(length < lo) | (length > hi)] = -1.0
+        return score, support
+
     def _connects(self, obs: FrameObservation, limb: int, a: np.ndarray, b: np.ndarray):
         """Assembly's connection test for one segment: its PAF support, or None if it fails."""
-        lo, hi = self.limb_range[limb]
-        if not lo <= np.linalg.norm(a - b) <= hi:
-            return None
-        score, _ = self.limb_paf_score(obs, limb, a[None], b[None])
-        score = float(score[0, 0])
+        score = float(self._limb_scores(obs, limb, a[None], b[None])[0][0, 0])
         return score if score >= self.config.paf_threshold else None
 
     def _connect(self, people, owner, joints, ja, ia, jb, ib):
